@@ -1,0 +1,122 @@
+"""Every parameter of the rig, in SI units, with its source.
+
+This module is the one place that holds a number of the rig. Three sources:
+
+- ``paper``: published in Gavrilov (2016), restated in ``shared/spec/rig.md``;
+- ``identified``: derived from published numbers by a documented computation
+  (see :mod:`crane_mj.identify` and ``docs/identification.md``);
+- ``chosen``: a modelling choice of this project, justified by a test or a
+  benchmark named in its note.
+
+Identified values are computed, never typed in: :func:`registry` evaluates them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# --- paper -----------------------------------------------------------------
+SPAN_M = 1.520
+"""Bridge span between the pin and the roller support [m]."""
+BRIDGE_MASS_KG = 0.503
+"""Bridge mass, distributed uniformly along the span [kg]."""
+TROLLEY_MASS_KG = 1.9
+"""Trolley with accelerometer and added weights [kg]."""
+WEIGHT_MASS_KG = 2.63
+"""Suspended weight ("load") with accelerometer and added weights [kg]."""
+CONTACT_STIFFNESS_N_M = 1.0e7
+"""Trolley-bridge contact stiffness C2 = 10,000 N/mm [N/m]."""
+DAMPING_KG_S = 5.0
+"""Equivalent viscous coefficient mu on each relative velocity [kg/s]."""
+CORD_A_N_M = 340.0
+"""Cord law: asymptotic stiffness a = 0.34 N/mm [N/m]."""
+CORD_B_N_M = 2500.0
+"""Cord law: exponential stiffness amplitude b = 2.5 N/mm [N/m]."""
+CORD_C_1_M = 20.0
+"""Cord law: decay rate c = 0.02 1/mm [1/m]."""
+CORD_D_M = 0.082
+"""Cord law: elongation d = 82 mm where the law switches [m]."""
+CORD_C3_N_M = 870.0
+"""Cord law: stiffness C3 = 0.87 N/mm below d [N/m]."""
+CORD_LINEAR_N_M = 680.0
+"""Equivalent linear cord stiffness 0.68 N/mm of the linearized models [N/m]."""
+SWITCH_K_1_M = 1.0e6
+"""Sharpness k = 1000 1/mm of the paper's arctan switch functions [1/m]."""
+HELD_BRIDGE_DEFLECTION_M = 0.0693
+"""Midspan deflection of the held state below the unloaded bridge [m]."""
+HELD_CORD_ELONGATION_LAW_M = 0.1423
+"""Cord elongation of the held state, models with the cord law [m]."""
+HELD_CORD_ELONGATION_LINEAR_M = 0.1189
+"""Cord elongation of the held state, models with the linear cord [m]."""
+
+# --- chosen ----------------------------------------------------------------
+GRAVITY_M_S2 = 9.81
+"""Gravitational acceleration [m/s^2] (MuJoCo's default value)."""
+SEGMENTS = 21
+"""Rigid segments of the bridge chain (odd: one is centred at midspan).
+Justified by tests/test_beam.py (static deflection and first frequency
+convergence against Euler-Bernoulli theory)."""
+SECTION_WIDTH_M = 0.010
+"""Bar width (horizontal, across the span) [m]: the spec's plausible 10 x 12 mm bar."""
+SECTION_HEIGHT_M = 0.012
+"""Bar height (vertical) [m]: converts curvature to surface strain, eps = kappa*h/2."""
+TIMESTEP_S = 2.5e-5
+"""Integration timestep [s]. Justified by benchmarks/timestep_convergence.py."""
+SAMPLE_RATE_HZ = 1000.0
+"""Default recording sample rate of the channels [Hz]."""
+CORD_REST_LENGTH_M = 0.30
+"""Natural (unstretched) length of the suspension cord [m]; geometry only."""
+WHEEL_RADIUS_M = 0.015
+"""Radius of the trolley's contact wheel (a sphere geom) [m]; geometry only."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One parameter: its value in SI units, unit, source and a short note."""
+
+    key: str
+    value: float
+    unit: str
+    source: str
+    note: str
+
+
+def registry() -> list[Parameter]:
+    """All parameters of the rig, identified ones evaluated now."""
+    from crane_mj import identify
+
+    ident = identify.identified()
+    p = Parameter
+    return [
+        p("span_m", SPAN_M, "m", "paper", "pin to roller"),
+        p("bridge_mass_kg", BRIDGE_MASS_KG, "kg", "paper", "distributed along the span"),
+        p("trolley_mass_kg", TROLLEY_MASS_KG, "kg", "paper", "with accelerometer"),
+        p("weight_mass_kg", WEIGHT_MASS_KG, "kg", "paper", "with accelerometer"),
+        p("contact_stiffness_N_m", CONTACT_STIFFNESS_N_M, "N/m", "paper", "C2"),
+        p("damping_kg_s", DAMPING_KG_S, "kg/s", "paper", "mu, on each relative velocity"),
+        p("cord_a_N_m", CORD_A_N_M, "N/m", "paper", "Eq. 1"),
+        p("cord_b_N_m", CORD_B_N_M, "N/m", "paper", "Eq. 1"),
+        p("cord_c_1_m", CORD_C_1_M, "1/m", "paper", "Eq. 1"),
+        p("cord_d_m", CORD_D_M, "m", "paper", "Eq. 1"),
+        p("cord_C3_N_m", CORD_C3_N_M, "N/m", "paper", "Eq. 1"),
+        p("cord_linear_N_m", CORD_LINEAR_N_M, "N/m", "paper", "equivalent linear"),
+        p("switch_k_1_m", SWITCH_K_1_M, "1/m", "paper", "arctan switch sharpness"),
+        p("held_bridge_deflection_m", HELD_BRIDGE_DEFLECTION_M, "m", "paper", "X1(0)"),
+        p("held_cord_elongation_law_m", HELD_CORD_ELONGATION_LAW_M, "m", "paper", "models 2, 4"),
+        p("held_cord_elongation_linear_m", HELD_CORD_ELONGATION_LINEAR_M, "m", "paper",
+          "models 1, 3"),
+        p("EI_N_m2", ident.EI_N_m2, "N m^2", "identified",
+          "held state static at 69.3 mm (geometrically exact chain)"),
+        p("c1_N_m", ident.c1_N_m, "N/m", "identified", "48 EI / L^3, midspan point stiffness"),
+        p("m1_kg", ident.m1_kg, "kg", "identified", "17/35 of the bridge mass (Rayleigh)"),
+        p("held_cord_tension_N", ident.held_cord_tension_N, "N", "identified",
+          "cord law at 142.3 mm"),
+        p("gravity_m_s2", GRAVITY_M_S2, "m/s^2", "chosen", "MuJoCo default"),
+        p("segments", SEGMENTS, "-", "chosen", "tests/test_beam.py"),
+        p("section_width_m", SECTION_WIDTH_M, "m", "chosen", "10 x 12 mm bar"),
+        p("section_height_m", SECTION_HEIGHT_M, "m", "chosen", "strain = curvature h/2"),
+        p("timestep_s", TIMESTEP_S, "s", "chosen", "benchmarks/timestep_convergence.py"),
+        p("sample_rate_Hz", SAMPLE_RATE_HZ, "Hz", "chosen", "recording rate"),
+        p("cord_rest_length_m", CORD_REST_LENGTH_M, "m", "chosen", "geometry only"),
+        p("wheel_radius_m", WHEEL_RADIUS_M, "m", "chosen", "geometry only"),
+    ]
