@@ -64,6 +64,11 @@ TIMESTEP_S = 2.5e-5
 """Integration timestep [s]. Justified by benchmarks/timestep_convergence.py."""
 SAMPLE_RATE_HZ = 1000.0
 """Default recording sample rate of the channels [Hz]."""
+ACCELEROMETER_CUTOFF_HZ = 50.0
+"""Cutoff of the accelerometer channels' low-pass (zero-phase 4th-order
+Butterworth, :func:`crane_mj.metrics.accelerometer`) [Hz]. Chosen: a typical
+bandwidth of a rig accelerometer and its conditioning; identical for every
+variant and solver."""
 CORD_REST_LENGTH_M = 0.30
 """Natural (unstretched) length of the suspension cord [m]; geometry only."""
 WHEEL_RADIUS_M = 0.015
@@ -117,6 +122,8 @@ def registry() -> list[Parameter]:
         p("section_height_m", SECTION_HEIGHT_M, "m", "chosen", "strain = curvature h/2"),
         p("timestep_s", TIMESTEP_S, "s", "chosen", "benchmarks/timestep_convergence.py"),
         p("sample_rate_Hz", SAMPLE_RATE_HZ, "Hz", "chosen", "recording rate"),
+        p("accelerometer_cutoff_Hz", ACCELEROMETER_CUTOFF_HZ, "Hz", "chosen",
+          "accelerometer bandwidth, crane_mj.metrics"),
         p("cord_rest_length_m", CORD_REST_LENGTH_M, "m", "chosen", "geometry only"),
         p("wheel_radius_m", WHEEL_RADIUS_M, "m", "chosen", "geometry only"),
     ]
