@@ -50,7 +50,7 @@ class ChainStatics:
 def chain_statics(
     EI: float,
     point_load_N: float,
-    segments: int = P.SEGMENTS,
+    segments: int | None = None,
     self_weight: bool = True,
     tol: float = 1e-13,
 ) -> ChainStatics:
@@ -62,7 +62,7 @@ def chain_statics(
     and the bridge's weight at each segment's centre if ``self_weight``.
     Solved by fixed-point iteration on the deformed load positions.
     """
-    n = segments
+    n = segments or P.SEGMENTS
     length = P.SPAN_M / n
     k = EI / length
     loads = np.full(n, P.BRIDGE_MASS_KG * P.GRAVITY_M_S2 / n if self_weight else 0.0)
@@ -128,13 +128,13 @@ class Identified:
 
 
 @cache
-def identified(segments: int = P.SEGMENTS) -> Identified:
+def identified(segments: int | None = None) -> Identified:
     """Identify EI so that the chain's held state deflects exactly 69.3 mm."""
     tension = float(cord.tension(P.HELD_CORD_ELONGATION_LAW_M))
     load = held_point_load_N(tension)
     EI = beam_theory_EI()
     for _ in range(100):
-        deflection = chain_statics(EI, load, segments).midspan_deflection_m
+        deflection = chain_statics(EI, load, segments or P.SEGMENTS).midspan_deflection_m
         ratio = deflection / P.HELD_BRIDGE_DEFLECTION_M
         EI *= ratio
         if abs(ratio - 1.0) < 1e-12:

@@ -60,8 +60,11 @@ SECTION_WIDTH_M = 0.010
 """Bar width (horizontal, across the span) [m]: the spec's plausible 10 x 12 mm bar."""
 SECTION_HEIGHT_M = 0.012
 """Bar height (vertical) [m]: converts curvature to surface strain, eps = kappa*h/2."""
-TIMESTEP_S = 2.5e-5
-"""Integration timestep [s]. Justified by benchmarks/timestep_convergence.py."""
+TIMESTEP_S = 5.0e-4
+"""Integration timestep [s] of MuJoCo's ``discrete`` integrator (implicit in the
+contact and the hinge springs, so stable above the contact's 3 kHz). Justified
+by benchmarks/timestep_convergence.py: halving it changes the peak bridge
+displacement and peak cord tension by under 1%."""
 SAMPLE_RATE_HZ = 1000.0
 """Default recording sample rate of the channels [Hz]."""
 ACCELEROMETER_CUTOFF_HZ = 50.0

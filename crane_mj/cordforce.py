@@ -1,0 +1,49 @@
+"""The cord law inside MuJoCo: the ``cord_law`` actuator's bias callback.
+
+The actuator's transmission is the ``cord`` tendon, so its bias is a force
+along the cord: MuJoCo maps it to the joints through the tendon's moment arms.
+The callback reads everything from the model's ``actuator_biasprm`` (written by
+:mod:`crane_mj.mjcf` from :mod:`crane_mj.params`):
+
+    biasprm = [rest length L0 [m], mode, a [N/m], b [N/m], c [1/m], d [m], C3 [N/m]]
+
+mode 1: the law with slack, F = y(x) x for x > 0, 0 otherwise (model 4);
+mode 2: the law on |x|, F = y(|x|) x: the cord pushes when compressed (model 2).
+x = tendon length - L0. The bias is -F (a tension shortens the tendon).
+
+MuJoCo callbacks are global per process; this one serves every rig in the
+process because it reads its law from the model it is called with.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+
+MODE_SLACK = 1.0
+MODE_ABSOLUTE = 2.0
+
+
+def law_tension(x: float, a: float, b: float, c: float, d: float, c3: float) -> float:
+    """Tension [N] of the cord law at elongation x >= 0 [m]."""
+    if x <= d:
+        return c3 * x
+    return (a + b * math.exp(-c * x)) * x
+
+
+def act_bias(model: mujoco.MjModel, data: mujoco.MjData, actuator_id: int) -> float:
+    """mjcb_act_bias: the cord force along the tendon [N], negative in tension."""
+    p = model.actuator_biasprm[actuator_id]
+    x = data.actuator_length[actuator_id] - p[0]
+    if x > 0.0:
+        return -law_tension(x, p[2], p[3], p[4], p[5], p[6])
+    if p[1] == MODE_ABSOLUTE and x < 0.0:
+        return law_tension(-x, p[2], p[3], p[4], p[5], p[6])
+    return 0.0
+
+
+def install() -> None:
+    """Install the callback for this process (idempotent)."""
+    if mujoco.get_mjcb_act_bias() is not act_bias:
+        mujoco.set_mjcb_act_bias(act_bias)

@@ -1,0 +1,174 @@
+"""The rig as a compiled MuJoCo model, with one of the paper's four variants applied.
+
+The variants differ only in two switches (:mod:`crane_mj.variants`):
+
+- contact: one-sided, the MuJoCo contact pair ``trolley_contact`` (C2 in
+  compression, nothing when the trolley lifts off); or bilateral, the contact
+  pair off and the ``trolley_bridge`` tendon given the stiffness C2 about the
+  touching length (it pulls as it pushes, so the trolley cannot lift off);
+- cord: the law through the ``cord_law`` actuator's callback (with slack, or on
+  |x| for the bilateral variant); or the linear 680 N/m as the cord tendon's
+  own spring, one-sided (dead band below the natural length) or bilateral.
+
+Initial state at release (the paper's initial conditions): the bridge and the
+trolley in the held state measured on the rig (69.3 mm, static with the cord
+law at 142.3 mm), and the weight at the variant's held cord elongation
+(142.3 mm with the law, 118.9 mm with the linear cord). For the linear-cord
+variants this state is not static: their cord starts at 80.9 N instead of the
+69.0 N that deflected the bridge, exactly as in the paper's equations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from crane_mj import cord, cordforce, mjcf, variants
+from crane_mj import params as P
+from crane_mj.errors import CraneError
+
+
+def load_model(path: Path | str = mjcf.MODEL_PATH) -> mujoco.MjModel:
+    """Compile an MJCF file; a missing or malformed file is a one-line CraneError."""
+    path = Path(path)
+    if not path.is_file():
+        raise CraneError(f"{path}: model file not found")
+    installed = mujoco.get_mjcb_act_bias()
+    mujoco.set_mjcb_act_bias(None)  # the compiler evaluates the model: no callback yet
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as exc:
+        detail = " ".join(str(exc).split())
+        raise CraneError(f"{path}: not a valid MJCF model: {detail}") from None
+    finally:
+        mujoco.set_mjcb_act_bias(installed)
+    for kind, name in (
+        ("joint", "trolley_z"),
+        ("joint", "weight_z"),
+        ("tendon", "cord"),
+        ("tendon", "trolley_bridge"),
+        ("actuator", "cord_law"),
+        ("equality", "hook"),
+        ("sensor", "contact_force"),
+    ):
+        try:
+            getattr(model, kind)(name)
+        except KeyError:
+            raise CraneError(f"{path}: not a crane rig model: no {kind} named '{name}'") from None
+    return model
+
+
+def _numeric(model: mujoco.MjModel, name: str) -> float:
+    return float(model.numeric(name).data[0])
+
+
+@dataclass
+class Rig:
+    """A compiled rig with a variant applied, and its simulation state.
+
+    Build with :func:`make_rig`. The model's arrays are the variant's: do not
+    share one MjModel between rigs of different variants.
+    """
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    variant: variants.Variant
+
+    @property
+    def hook_id(self) -> int:
+        return self.model.equality("hook").id
+
+    def reset_held(self) -> None:
+        """The variant's held state (hook on), velocities zero, time zero."""
+        key = "held_law" if self.variant.cord_law else "held_linear"
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(key).id)
+        weight_z = self.model.joint("weight_z").qposadr[0]
+        self.model.eq_data[self.hook_id, 0] = self.data.qpos[weight_z]
+        self.data.eq_active[self.hook_id] = 1
+        mujoco.mj_forward(self.model, self.data)
+
+    def reset_hanging(self) -> None:
+        """The static equilibrium with the hook off (the rig at rest before a shake)."""
+        key = "hanging_law" if self.variant.cord_law else "hanging_linear"
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(key).id)
+        self.data.eq_active[self.hook_id] = 0
+        mujoco.mj_forward(self.model, self.data)
+
+    def release(self) -> None:
+        """Cut the thread: the hook lets the weight go."""
+        self.data.eq_active[self.hook_id] = 0
+
+    def unloaded_sites_z(self) -> dict[str, float]:
+        """Heights [m] of the displacement references in the unloaded configuration."""
+        scratch = mujoco.MjData(self.model)
+        mujoco.mj_kinematics(self.model, scratch)
+        return {"midspan": float(scratch.site("midspan").xpos[2])}
+
+    @property
+    def segment_length_m(self) -> float:
+        return _numeric(self.model, "segment_length")
+
+    @property
+    def section_height_m(self) -> float:
+        return _numeric(self.model, "section_height")
+
+
+def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
+    """Set the model's contact and cord switches for ``variant`` (in place)."""
+    cord_id = model.tendon("cord").id
+    act_id = model.actuator("cord_law").id
+    lever_id = model.tendon("trolley_bridge").id
+    rest = float(model.actuator_biasprm[act_id, 0])
+    if variant.cord_law:
+        model.actuator_biastype[act_id] = mujoco.mjtBias.mjBIAS_USER
+        model.actuator_biasprm[act_id, 1] = (
+            cordforce.MODE_SLACK if variant.one_sided_contact else cordforce.MODE_ABSOLUTE
+        )
+        model.tendon_stiffness[cord_id] = 0.0
+    else:
+        model.actuator_biastype[act_id] = mujoco.mjtBias.mjBIAS_NONE
+        model.tendon_stiffness[cord_id] = P.CORD_LINEAR_N_M
+        low = 0.0 if variant.one_sided_contact else rest
+        model.tendon_lengthspring[cord_id] = (low, rest)
+    contact_bit = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    if variant.one_sided_contact:
+        model.opt.disableflags &= ~contact_bit
+        model.tendon_stiffness[lever_id] = 0.0
+    else:
+        model.opt.disableflags |= contact_bit
+        model.tendon_stiffness[lever_id] = _numeric(model, "contact_stiffness")
+
+
+def make_rig(path: Path | str = mjcf.MODEL_PATH, variant: str = "nonlinear") -> Rig:
+    """Load the rig, apply the variant, install the cord callback, reset to held."""
+    try:
+        chosen = variants.get(variant)
+    except ValueError as exc:
+        raise CraneError(str(exc)) from None
+    model = load_model(path)
+    apply_variant(model, chosen)
+    cordforce.install()
+    rig = Rig(model, mujoco.MjData(model), chosen)
+    rig.reset_held()
+    return rig
+
+
+def cord_tension(
+    variant: variants.Variant, model: mujoco.MjModel, length_m: np.ndarray
+) -> np.ndarray:
+    """Elastic cord tension [N] from the cord tendon's length, by the variant's law.
+
+    Positive in tension; negative (compression) only for the bilateral variants.
+    """
+    rest = float(model.actuator_biasprm[model.actuator("cord_law").id, 0])
+    x = np.asarray(length_m) - rest
+    if variant.cord_law:
+        if variant.one_sided_contact:
+            return cord.tension(x)
+        return np.sign(x) * cord.tension(np.abs(x))
+    if variant.one_sided_contact:
+        return P.CORD_LINEAR_N_M * np.maximum(x, 0.0)
+    return P.CORD_LINEAR_N_M * x

@@ -1,0 +1,206 @@
+"""Time stepping of a rig and extraction of its recorded channels.
+
+Python runs once per recorded sample, not per step: ``mj_step`` advances the
+steps between samples in C. Each sample keeps the sensor vector and qpos; the
+channels are computed from them afterwards, vectorised.
+
+A diverging simulation (a MuJoCo instability warning, or a non-finite state)
+stops with :class:`SimulationDivergedError` naming the simulated time.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from crane_mj import params as P
+from crane_mj.errors import CraneError, SimulationDivergedError
+from crane_mj.rig import Rig, cord_tension
+
+CHANNELS: tuple[str, ...] = (
+    "time_s",
+    "strain_gauge_1_ue",
+    "strain_gauge_2_ue",
+    "bounce",
+    "trolley_acc_m_s2",
+    "weight_acc_m_s2",
+    "bridge_mm",
+    "trolley_mm",
+    "weight_mm",
+    "cord_tension_n",
+    "contact_force_n",
+)
+"""CSV column names of the recorded channels (the units in the names are the
+units written to CSV; in memory every channel is SI, see :class:`Run`)."""
+
+_UNSTABLE = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+)
+
+
+@dataclass
+class Run:
+    """A recorded run, every channel in SI units at the sample times.
+
+    ``strain_gauge_1``, ``strain_gauge_2``: bottom-fibre strain at a quarter
+    span from the pin and from the roller [-]; ``bounce``: 1.0 while the trolley
+    is off the bridge; ``trolley_acc``, ``weight_acc``: vertical, zeroed
+    accelerometers (proper acceleration minus its at-rest value g) [m/s^2];
+    ``bridge``, ``trolley``, ``weight``: vertical displacements from the
+    unloaded configuration, up positive [m]; ``cord_tension``,
+    ``contact_force`` [N] (compression positive; the bilateral contact pulls
+    with a negative force). ``qpos``: the state at each sample, for drawing.
+    """
+
+    variant: str
+    time: np.ndarray
+    strain_gauge_1: np.ndarray
+    strain_gauge_2: np.ndarray
+    bounce: np.ndarray
+    trolley_acc: np.ndarray
+    weight_acc: np.ndarray
+    bridge: np.ndarray
+    trolley: np.ndarray
+    weight: np.ndarray
+    cord_tension: np.ndarray
+    contact_force: np.ndarray
+    qpos: np.ndarray
+    weight_x: np.ndarray
+    wall_time_s: float
+    steps: int
+    timestep_s: float
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The channels under their CSV names, in the CSV units."""
+        return {
+            "time_s": self.time,
+            "strain_gauge_1_ue": self.strain_gauge_1 * 1e6,
+            "strain_gauge_2_ue": self.strain_gauge_2 * 1e6,
+            "bounce": self.bounce,
+            "trolley_acc_m_s2": self.trolley_acc,
+            "weight_acc_m_s2": self.weight_acc,
+            "bridge_mm": self.bridge * 1e3,
+            "trolley_mm": self.trolley * 1e3,
+            "weight_mm": self.weight * 1e3,
+            "cord_tension_n": self.cord_tension,
+            "contact_force_n": self.contact_force,
+        }
+
+
+def steps_per_sample(timestep_s: float, sample_rate_hz: float) -> int:
+    """Integer number of steps between samples; error if the rate does not divide."""
+    if not sample_rate_hz > 0:
+        raise CraneError(f"sample rate must be positive, got {sample_rate_hz}")
+    ratio = 1.0 / (sample_rate_hz * timestep_s)
+    steps = round(ratio)
+    if steps < 1 or abs(ratio - steps) > 1e-9 * ratio:
+        raise CraneError(
+            f"sample rate {sample_rate_hz:g} Hz: the sample period must be a whole number of "
+            f"timesteps ({timestep_s:g} s); allowed: {1 / timestep_s:g} Hz divided by 1, 2, ..."
+        )
+    return steps
+
+
+def _check(data: mujoco.MjData) -> None:
+    if any(data.warning[w].number for w in _UNSTABLE) or not np.isfinite(data.qpos).all():
+        raise SimulationDivergedError(
+            f"simulation diverged at t = {data.time:.6f} s (non-finite or exploding state)"
+        )
+
+
+def run(
+    rig: Rig,
+    duration_s: float,
+    sample_rate_hz: float = P.SAMPLE_RATE_HZ,
+    before_chunk: Callable[[int, mujoco.MjData], None] | None = None,
+) -> Run:
+    """Advance ``rig`` from its current state for ``duration_s`` and record it.
+
+    The first sample is the current state (t = 0). ``before_chunk(i, data)``,
+    if given, is called before the steps leading to sample i (the shake tests
+    set the base acceleration there).
+    """
+    if not duration_s > 0:
+        raise CraneError(f"duration must be positive, got {duration_s}")
+    model, data = rig.model, rig.data
+    chunk = steps_per_sample(model.opt.timestep, sample_rate_hz)
+    n = int(round(duration_s * sample_rate_hz)) + 1
+    sensors = np.empty((n, model.nsensordata))
+    qpos = np.empty((n, model.nq))
+    sensors[0] = data.sensordata
+    qpos[0] = data.qpos
+    start = time.perf_counter()
+    for i in range(1, n):
+        if before_chunk is not None:
+            before_chunk(i, data)
+        mujoco.mj_step(model, data, chunk)
+        _check(data)
+        sensors[i] = data.sensordata
+        qpos[i] = data.qpos
+    wall = time.perf_counter() - start
+    return _channels(rig, np.arange(n) / sample_rate_hz, sensors, qpos, wall, (n - 1) * chunk)
+
+
+def _sensor(model: mujoco.MjModel, sensors: np.ndarray, name: str) -> np.ndarray:
+    s = model.sensor(name)
+    return sensors[:, s.adr[0] : s.adr[0] + s.dim[0]]
+
+
+def _channels(
+    rig: Rig, t: np.ndarray, sensors: np.ndarray, qpos: np.ndarray, wall: float, steps: int
+) -> Run:
+    model = rig.model
+    ref = rig.unloaded_sites_z()
+    seg, height = rig.segment_length_m, rig.section_height_m
+
+    def gauge(g: int) -> np.ndarray:
+        w = float(model.numeric(f"gauge{g}_weight").data[0])
+        theta = (1 - w) * _sensor(model, sensors, f"gauge{g}_left")[:, 0]
+        theta = theta + w * _sensor(model, sensors, f"gauge{g}_right")[:, 0]
+        # relative hinge rotation theta over a segment: curvature -theta/l (sagging +)
+        return -theta / seg * height / 2
+
+    if rig.variant.one_sided_contact:
+        contact = _sensor(model, sensors, "contact_force")[:, 0].copy()
+        bounce = (contact <= 0.0).astype(float)
+    else:
+        lever = model.tendon("trolley_bridge").id
+        rest = float(model.tendon_lengthspring[lever, 0])
+        contact = float(model.tendon_stiffness[lever]) * (
+            rest - _sensor(model, sensors, "trolley_bridge_length")[:, 0]
+        )
+        bounce = (contact < 0.0).astype(float)
+    g = -float(model.opt.gravity[2])
+    return Run(
+        variant=rig.variant.name,
+        time=t,
+        strain_gauge_1=gauge(1),
+        strain_gauge_2=gauge(2),
+        bounce=bounce,
+        trolley_acc=_sensor(model, sensors, "trolley_acc")[:, 2] - g,
+        weight_acc=_sensor(model, sensors, "weight_acc")[:, 2] - g,
+        bridge=_sensor(model, sensors, "midspan_pos")[:, 2] - ref["midspan"],
+        trolley=_sensor(model, sensors, "trolley_z")[:, 0].copy(),
+        weight=_sensor(model, sensors, "weight_z")[:, 0].copy(),
+        cord_tension=cord_tension(rig.variant, model, _sensor(model, sensors, "cord_length")[:, 0]),
+        contact_force=contact,
+        qpos=qpos,
+        weight_x=_sensor(model, sensors, "weight_x")[:, 0].copy(),
+        wall_time_s=wall,
+        steps=steps,
+        timestep_s=float(model.opt.timestep),
+    )
+
+
+def drop(rig: Rig, duration_s: float = 3.0, sample_rate_hz: float = P.SAMPLE_RATE_HZ) -> Run:
+    """The hook-release test: from the held state, release at t = 0, record."""
+    rig.reset_held()
+    rig.release()
+    return run(rig, duration_s, sample_rate_hz)
