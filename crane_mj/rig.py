@@ -76,6 +76,10 @@ class Rig:
     model: mujoco.MjModel
     data: mujoco.MjData
     variant: variants.Variant
+    gravity_m_s2: float
+    """Nominal gravity of the model [m/s^2]: the at-rest reading of the vertical
+    accelerometers, subtracted to zero them (the shake tests vary
+    ``model.opt.gravity`` to impose the ground's acceleration)."""
 
     @property
     def hook_id(self) -> int:
@@ -151,7 +155,7 @@ def make_rig(path: Path | str = mjcf.MODEL_PATH, variant: str = "nonlinear") -> 
     model = load_model(path)
     apply_variant(model, chosen)
     cordforce.install()
-    rig = Rig(model, mujoco.MjData(model), chosen)
+    rig = Rig(model, mujoco.MjData(model), chosen, -float(model.opt.gravity[2]))
     rig.reset_held()
     return rig
 

@@ -177,7 +177,7 @@ def _channels(
             rest - _sensor(model, sensors, "trolley_bridge_length")[:, 0]
         )
         bounce = (contact < 0.0).astype(float)
-    g = -float(model.opt.gravity[2])
+    g = rig.gravity_m_s2
     return Run(
         variant=rig.variant.name,
         time=t,
