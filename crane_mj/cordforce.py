@@ -18,6 +18,8 @@ process because it reads its law from the model it is called with.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import mujoco
 
@@ -41,6 +43,24 @@ def act_bias(model: mujoco.MjModel, data: mujoco.MjData, actuator_id: int) -> fl
     if p[1] == MODE_ABSOLUTE and x < 0.0:
         return law_tension(-x, p[2], p[3], p[4], p[5], p[6])
     return 0.0
+
+
+@contextmanager
+def suspended() -> Iterator[None]:
+    """No callback while MuJoCo's compiler evaluates a model (it would be called
+    on a model that has no Python wrapper yet)."""
+    installed = mujoco.get_mjcb_act_bias()
+    mujoco.set_mjcb_act_bias(None)
+    try:
+        yield
+    finally:
+        mujoco.set_mjcb_act_bias(installed)
+
+
+def compile_xml(xml: str) -> mujoco.MjModel:
+    """Compile MJCF text with the callback suspended."""
+    with suspended():
+        return mujoco.MjModel.from_xml_string(xml)
 
 
 def install() -> None:

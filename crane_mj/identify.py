@@ -65,12 +65,15 @@ def chain_statics(
     n = segments or P.SEGMENTS
     length = P.SPAN_M / n
     k = EI / length
-    loads = np.full(n, P.BRIDGE_MASS_KG * P.GRAVITY_M_S2 / n if self_weight else 0.0)
-    loads[n // 2] += point_load_N
+    # the segments' weights at their centres, and the point load at x = L/2 in the
+    # world: the trolley is held there by the guide ropes while the bridge's
+    # midspan shifts a few mm towards the pin as it bends
+    loads = np.append(np.full(n, P.BRIDGE_MASS_KG * P.GRAVITY_M_S2 / n if self_weight else 0.0),
+                      point_load_N)
     phi = np.zeros(n)
     for _ in range(200):
         nodes_x = np.concatenate([[0.0], np.cumsum(length * np.cos(phi))])
-        centres_x = 0.5 * (nodes_x[:-1] + nodes_x[1:])
+        centres_x = np.append(0.5 * (nodes_x[:-1] + nodes_x[1:]), P.SPAN_M / 2)
         span = nodes_x[-1]
         reaction_a = float(np.sum(loads * (span - centres_x)) / span)
         xj = nodes_x[1:-1]

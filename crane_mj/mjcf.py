@@ -35,7 +35,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from crane_mj import cord, identify
+from crane_mj import cord, cordforce, identify
 from crane_mj import params as P
 
 MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "crane_rig.xml"
@@ -298,7 +298,7 @@ def contact_solref() -> tuple[float, float]:
     the ``damper_contact`` tendon. ``tests/test_contact.py`` measures the
     resulting stiffness in a static equilibrium.
     """
-    provisional = mujoco.MjModel.from_xml_string(_xml((-1.0, 0.0), ""))
+    provisional = cordforce.compile_xml(_xml((-1.0, 0.0), ""))
     data = mujoco.MjData(provisional)
     held = _held_qpos(
         provisional, P.HELD_CORD_ELONGATION_LAW_M, float(cord.tension(P.HELD_CORD_ELONGATION_LAW_M))
@@ -320,7 +320,7 @@ def contact_solref() -> tuple[float, float]:
 def build_xml() -> str:
     """The complete MJCF text of the rig."""
     solref = contact_solref()
-    without_keys = mujoco.MjModel.from_xml_string(_xml(solref, ""))
+    without_keys = cordforce.compile_xml(_xml(solref, ""))
     return _xml(solref, _keyframes_xml(without_keys))
 
 

@@ -36,15 +36,12 @@ def load_model(path: Path | str = mjcf.MODEL_PATH) -> mujoco.MjModel:
     path = Path(path)
     if not path.is_file():
         raise CraneError(f"{path}: model file not found")
-    installed = mujoco.get_mjcb_act_bias()
-    mujoco.set_mjcb_act_bias(None)  # the compiler evaluates the model: no callback yet
     try:
-        model = mujoco.MjModel.from_xml_path(str(path))
+        with cordforce.suspended():
+            model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as exc:
         detail = " ".join(str(exc).split())
         raise CraneError(f"{path}: not a valid MJCF model: {detail}") from None
-    finally:
-        mujoco.set_mjcb_act_bias(installed)
     for kind, name in (
         ("joint", "trolley_z"),
         ("joint", "weight_z"),

@@ -1,0 +1,104 @@
+"""The hinged chain against Euler-Bernoulli beam theory, and its convergence in N.
+
+Justifies params.SEGMENTS: the chosen N must give the midspan static deflection
+under a point load within 1% of P L^3 / (48 EI) and the first bending
+frequency within 2% of (pi^2/L^2) sqrt(EI / rho A), and both errors must fall
+as N grows.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from conftest import bare_bridge
+
+from crane_mj import identify, mjcf
+from crane_mj import params as P
+
+LOAD_N = 1.0  # small: linear regime (0.8 mm of deflection)
+
+
+def _static_deflection(model: mujoco.MjModel) -> float:
+    """Midspan deflection of the MuJoCo chain under LOAD_N at the middle segment,
+    settled with temporary joint damping [m]."""
+    model.dof_damping[:] = 2.0
+    data = mujoco.MjData(model)
+    mid = model.body(f"seg_{int(model.numeric('segments').data[0]) // 2}").id
+    data.xfrc_applied[mid, 2] = -LOAD_N
+    mujoco.mj_step(model, data, 8000)
+    assert np.abs(data.qvel).max() < 1e-7
+    return -float(data.site("midspan").xpos[2])
+
+
+def _first_frequency(model: mujoco.MjModel) -> float:
+    """First bending frequency [Hz] of the MuJoCo chain: free vibration from a
+    static point-load shape (nearly pure mode 1), period from zero crossings."""
+    model.dof_damping[:] = 0.0
+    n = int(model.numeric("segments").data[0])
+    EI = float(model.numeric("EI").data[0])
+    statics = identify.chain_statics(EI, 1.0, n, self_weight=False)
+    data = mujoco.MjData(model)
+    for i, angle in enumerate(statics.hinge_angles):
+        data.qpos[model.joint("pin" if i == 0 else f"bend_{i}").qposadr[0]] = angle
+    data.qpos[model.joint("roller").qposadr[0]] = statics.nodes_x[-1] - P.SPAN_M
+    steps = int(round(0.6 / model.opt.timestep))
+    z = np.empty(steps)
+    for k in range(steps):
+        mujoco.mj_step(model, data)
+        z[k] = data.site("midspan").xpos[2]
+    t = (np.arange(steps) + 1) * model.opt.timestep
+    s = np.sign(z)
+    idx = np.flatnonzero(s[1:] != s[:-1])
+    crossings = t[idx] - z[idx] * (t[idx + 1] - t[idx]) / (z[idx + 1] - z[idx])
+    return (len(crossings) - 1) / (2.0 * (crossings[-1] - crossings[0]))
+
+
+def _errors(model: mujoco.MjModel) -> tuple[float, float]:
+    EI = float(model.numeric("EI").data[0])
+    static = _static_deflection(model) / (LOAD_N * P.SPAN_M**3 / (48 * EI)) - 1
+    freq = _first_frequency(model) / identify.first_bending_frequency_hz(EI) - 1
+    return static, freq
+
+
+def test_chosen_chain_matches_beam_theory(bridge_model: mujoco.MjModel) -> None:
+    static, freq = _errors(bridge_model)
+    print(f"N={P.SEGMENTS}: static error {static:+.3%}, first frequency error {freq:+.3%}")
+    assert abs(static) < 0.01
+    assert abs(freq) < 0.02
+
+
+@pytest.mark.parametrize("segments", [7, 11])
+def test_errors_fall_with_segments(monkeypatch: pytest.MonkeyPatch, segments: int) -> None:
+    """Coarser chains are worse than the chosen one: the choice sits on a converging curve."""
+    chosen_static, chosen_freq = _errors(bare_bridge())
+    monkeypatch.setattr(P, "SEGMENTS", segments)
+    identify.identified.cache_clear()
+    try:
+        coarse = bare_bridge(mjcf.build_xml())
+        static, freq = _errors(coarse)
+    finally:
+        monkeypatch.undo()
+        identify.identified.cache_clear()
+    print(f"N={segments}: static {static:+.3%} freq {freq:+.3%}; chosen {chosen_static:+.3%}"
+          f" {chosen_freq:+.3%}")
+    assert abs(static) > abs(chosen_static)
+    assert abs(freq) > abs(chosen_freq) or abs(freq) < 0.002
+
+
+def test_identified_EI_against_beam_theory() -> None:
+    """EI identified on the geometrically exact chain is within 1.5% of linear
+    theory (the held state's 69.3 mm is a large deflection: 4.6% of the span),
+    and c1 is near the spec's "about 1.30 N/mm"."""
+    ident = identify.identified()
+    assert ident.EI_N_m2 == pytest.approx(identify.beam_theory_EI(), rel=0.015)
+    assert ident.c1_N_m == pytest.approx(1300.0, rel=0.01)
+    assert ident.m1_kg == pytest.approx(17 / 35 * P.BRIDGE_MASS_KG)
+    assert math.isclose(
+        identify.chain_statics(ident.EI_N_m2, identify.held_point_load_N(ident.held_cord_tension_N))
+        .midspan_deflection_m,
+        P.HELD_BRIDGE_DEFLECTION_M,
+        rel_tol=1e-9,
+    )

@@ -1,0 +1,119 @@
+"""The rig replica: cord law, contact stiffness, held state, release, sensors."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from crane_mj import cord, cordforce, rig, simulate
+from crane_mj import params as P
+from crane_mj.errors import SimulationDivergedError
+
+
+@pytest.fixture(scope="module")
+def drop_run() -> simulate.Run:
+    return simulate.drop(rig.make_rig(), 1.0)
+
+
+def test_cord_law_sample_points() -> None:
+    """Eq. 1 at hand-computed points (N); slack and compression carry nothing."""
+    x = np.array([-0.01, 0.0, 0.050, 0.082, 0.100, 0.1423])
+    expected = [0.0, 0.0, 0.87 * 50, 0.87 * 82, (0.34 + 2.5 * np.exp(-2.0)) * 100,
+                (0.34 + 2.5 * np.exp(-0.02 * 142.3)) * 142.3]
+    np.testing.assert_allclose(cord.tension(x), expected, rtol=1e-12, atol=1e-12)
+    # the paper's physical linearization, 0.68 N/mm, is the mean of C3 and y(142.3 mm)
+    assert cord.equivalent_linear_stiffness() == pytest.approx(P.CORD_LINEAR_N_M, abs=5.0)
+
+
+@pytest.mark.parametrize("variant,elongations", [
+    ("nonlinear", (-0.02, 0.03, 0.09, 0.1423)),
+    ("linear-geometry", (-0.09, -0.03, 0.03, 0.1423)),
+])
+def test_callback_applies_the_law(variant: str, elongations: tuple[float, ...]) -> None:
+    """The MuJoCo actuator force equals the law (on |x| for linear-geometry)."""
+    r = rig.make_rig(variant=variant)
+    wz = r.model.joint("weight_z").qposadr[0]
+    base = r.data.qpos[wz] + P.HELD_CORD_ELONGATION_LAW_M
+    for x in elongations:
+        r.data.qpos[wz] = base - x
+        mujoco.mj_forward(r.model, r.data)
+        law = float(np.sign(x) * cord.tension(abs(x))) if variant != "nonlinear" else float(
+            cord.tension(x))
+        assert -r.data.actuator_force[0] == pytest.approx(law, rel=1e-9, abs=1e-9)
+
+
+def test_measured_contact_stiffness() -> None:
+    """Static held state: contact force over penetration is C2 = 1e7 N/m within 2%."""
+    r = rig.make_rig()
+    mujoco.mj_step(r.model, r.data, 1000)
+    force = r.data.sensor("contact_force").data[0]
+    penetration = -r.data.contact[0].dist
+    stiffness = force / penetration
+    print(f"contact: {force:.3f} N over {penetration * 1e6:.3f} um = {stiffness:.4g} N/m")
+    assert force == pytest.approx(P.TROLLEY_MASS_KG * P.GRAVITY_M_S2 + cord.tension(0.1423),
+                                  rel=1e-3)
+    assert stiffness == pytest.approx(P.CONTACT_STIFFNESS_N_M, rel=0.02)
+
+
+def test_bilateral_contact_stiffness() -> None:
+    """The bilateral variants' trolley-bridge spring is C2 and pulls as well as pushes."""
+    r = rig.make_rig(variant="linear")
+    lever = r.model.tendon("trolley_bridge").id
+    assert r.model.tendon_stiffness[lever] == P.CONTACT_STIFFNESS_N_M
+    tz = r.model.joint("trolley_z").qposadr[0]
+    forces = []
+    for shift in (0.0, 1e-5):
+        r.data.qpos[tz] += shift
+        mujoco.mj_forward(r.model, r.data)
+        forces.append(r.data.ten_length[lever])
+    assert (forces[1] - forces[0]) == pytest.approx(1e-5, rel=1e-6)  # the spring's stroke
+
+
+def test_held_state_is_static() -> None:
+    """With the hook on, nothing moves by more than 0.1 mm over 1 s, the bridge
+    sits at the paper's 69.3 mm, and the zeroed accelerometers read 0."""
+    r = rig.make_rig()
+    run = simulate.run(r, 1.0)
+    for name in ("bridge", "trolley", "weight"):
+        drift = np.abs(getattr(run, name) - getattr(run, name)[0]).max()
+        assert drift < 1e-4, name
+    assert run.bridge[-1] == pytest.approx(-P.HELD_BRIDGE_DEFLECTION_M, abs=5e-5)
+    assert abs(run.trolley_acc[-100:]).max() < 0.01
+    assert abs(run.weight_acc[-100:]).max() < 0.01
+    assert run.strain_gauge_1[-1] == pytest.approx(run.strain_gauge_2[-1], rel=0.01)
+
+
+def test_release_bounces_and_contact_never_pulls(drop_run: simulate.Run) -> None:
+    assert drop_run.bounce.sum() > 10
+    assert drop_run.contact_force.min() >= 0.0
+    # while bouncing the contact carries nothing
+    assert np.all(drop_run.contact_force[drop_run.bounce > 0] == 0.0)
+
+
+def test_strain_matches_beam_theory_in_held_state(drop_run: simulate.Run) -> None:
+    """Quarter-span bending moment of a simply supported beam under the held
+    loads: M = (P/2)(L/4) + w L^2 * 3/32; strain = M (h/2) / EI, within 2%
+    (the chain's large deflection shortens the lever arms slightly)."""
+    from crane_mj import identify
+
+    ident = identify.identified()
+    load = identify.held_point_load_N(ident.held_cord_tension_N)
+    w = P.BRIDGE_MASS_KG * P.GRAVITY_M_S2 / P.SPAN_M
+    moment = load / 2 * P.SPAN_M / 4 + w * P.SPAN_M**2 * 3 / 32
+    strain = moment * P.SECTION_HEIGHT_M / 2 / ident.EI_N_m2
+    assert drop_run.strain_gauge_1[0] == pytest.approx(strain, rel=0.02)
+
+
+def test_divergence_names_the_time() -> None:
+    r = rig.make_rig()
+    r.release()
+    mujoco.mj_step(r.model, r.data, 100)
+    r.data.qvel[:] = 1e12
+    with pytest.raises(SimulationDivergedError, match=r"diverged at t = 0\.05"):
+        simulate.run(r, 0.1)
+
+
+def test_callback_is_the_installed_one() -> None:
+    rig.make_rig()
+    assert mujoco.get_mjcb_act_bias() is cordforce.act_bias
