@@ -180,7 +180,8 @@ def _xml(contact_solref: tuple[float, float], keyframes: str) -> str:
     <body name="roller" pos="{_vec(P.SPAN_M, 0, 0)}">
       <joint name="roller" type="slide" axis="1 0 0"/>
       <geom name="roller" class="visual" type="cylinder" size="{_vec(0.01, 0.02)}"
-            euler="1.5708 0 0" pos="{_vec(0, 0, -half_h - 0.01)}" mass="{_f(ROLLER_MASS_KG)}" rgba="0.3 0.3 0.35 1"/>
+            euler="1.5708 0 0" pos="{_vec(0, 0, -half_h - 0.01)}" mass="{_f(ROLLER_MASS_KG)}"
+            rgba="0.3 0.3 0.35 1"/>
     </body>
     <body name="trolley" pos="{_vec(P.SPAN_M / 2, 0, top)}">
       <joint name="trolley_z" type="slide" axis="0 0 1"/>

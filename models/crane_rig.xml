@@ -132,7 +132,8 @@
     <body name="roller" pos="1.52 0 0">
       <joint name="roller" type="slide" axis="1 0 0"/>
       <geom name="roller" class="visual" type="cylinder" size="0.01 0.02"
-            euler="1.5708 0 0" pos="0 0 -0.016" mass="0.01" rgba="0.3 0.3 0.35 1"/>
+            euler="1.5708 0 0" pos="0 0 -0.016" mass="0.01"
+            rgba="0.3 0.3 0.35 1"/>
     </body>
     <body name="trolley" pos="0.76 0 0.021">
       <joint name="trolley_z" type="slide" axis="0 0 1"/>
