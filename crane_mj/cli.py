@@ -54,7 +54,7 @@ def _add_drop(sub: argparse._SubParsersAction) -> None:
 
 
 def _drop(args: argparse.Namespace) -> None:
-    from crane_mj import metrics, recording, rig, simulate
+    from crane_mj import recording, rig, simulate
 
     rrd = args.rrd
     if rrd is None:
@@ -65,7 +65,6 @@ def _drop(args: argparse.Namespace) -> None:
     the_rig = rig.make_rig(args.model, args.variant)
     simulate.steps_per_sample(the_rig.model.opt.timestep, args.rate)
     run = simulate.drop(the_rig, args.duration, args.rate)
-    crit = metrics.criteria(run.time, run.bridge, run.trolley_acc, run.weight_acc, run.bounce > 0)
     columns = run.columns()
     summary = {
         "variant": args.variant,
@@ -74,9 +73,11 @@ def _drop(args: argparse.Namespace) -> None:
         "steps": run.steps,
         "timestep_s": run.timestep_s,
         "channels": list(columns),
-        "peaks": {name: float(np.max(np.abs(v))) for name, v in columns.items() if name != "time_s"},
-        "metrics": crit,
+        "peaks": {n: float(np.max(np.abs(v))) for n, v in columns.items() if n != "time_s"},
     }
+    off = run.bounce > 0
+    summary["bounce_s"] = float(off.sum() / args.rate)
+    summary["first_liftoff_s"] = float(run.time[np.argmax(off)]) if off.any() else float("nan")
     recording.record(the_rig, run, rrd, spawn=args.spawn)
     if args.csv:
         outputs.write_csv(args.csv, columns)
@@ -88,18 +89,17 @@ def _drop(args: argparse.Namespace) -> None:
 def _print_drop(summary: dict, rrd: Path) -> None:
     s = summary
     rtf = s["sim_time_s"] / s["wall_time_s"]
-    peaks, m = s["peaks"], s["metrics"]
+    peaks = s["peaks"]
     print(f"drop test, variant {s['variant']}: {s['sim_time_s']:.3f} s simulated in "
           f"{s['wall_time_s']:.3f} s ({rtf:.0f}x real time, {s['steps']} steps of "
           f"{s['timestep_s'] * 1e3:g} ms)")
-    print(f"  peaks: bridge {peaks['bridge_mm']:.1f} mm, strain {peaks['strain_gauge_1_ue']:.0f} ue, "
-          f"trolley acc {peaks['trolley_acc_m_s2']:.1f} m/s2, weight acc "
+    print(f"  peaks: bridge {peaks['bridge_mm']:.1f} mm, strain "
+          f"{peaks['strain_gauge_1_ue']:.0f} ue, trolley acc {peaks['trolley_acc_m_s2']:.1f} m/s2, "
+          f"weight acc "
           f"{peaks['weight_acc_m_s2']:.1f} m/s2, cord {peaks['cord_tension_n']:.1f} N, "
           f"contact {peaks['contact_force_n']:.1f} N")
-    print(f"  criteria: first wave {m['bridge_displacement_amplitude_mm']:.1f} mm, trolley acc "
-          f"{m['trolley_acceleration_amplitude_m_s2']:.1f} m/s2, weight acc "
-          f"{m['weight_acceleration_amplitude_m_s2']:.1f} m/s2, bounce "
-          f"{m['bounce_duration_s']:.3f} s")
+    print(f"  bounce: trolley off the bridge for {s['bounce_s']:.3f} s in all; first lift-off "
+          f"at {s['first_liftoff_s']:.3f} s")
     print(f"  recording: {rrd}")
 
 

@@ -309,7 +309,8 @@ def contact_solref() -> tuple[float, float]:
     for shift in (0.0, -1e-6):
         data.qpos[:] = held
         data.qpos[trolley] += shift
-        mujoco.mj_forward(provisional, data)
+        with cordforce.suspended():  # the same numbers whether or not a rig is loaded
+            mujoco.mj_forward(provisional, data)
         rows = np.flatnonzero(data.efc_type == mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
         if len(rows) != 1:
             raise RuntimeError(f"expected one trolley contact row when held, found {len(rows)}")

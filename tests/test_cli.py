@@ -25,7 +25,7 @@ def drop_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 def test_json_schema(drop_files: dict[str, Path]) -> None:
     doc = json.loads(drop_files["json"].read_text())
-    for key in ("sim_time_s", "wall_time_s", "steps", "timestep_s", "channels", "peaks", "metrics"):
+    for key in ("sim_time_s", "wall_time_s", "steps", "timestep_s", "channels", "peaks"):
         assert key in doc
     assert doc["channels"] == list(simulate.CHANNELS)
     assert set(doc["peaks"]) == set(simulate.CHANNELS) - {"time_s"}
