@@ -1,0 +1,236 @@
+"""The paper's four comparison criteria, one exact algorithm each.
+
+Gavrilov (2016) compares models and experiment by four numbers without
+defining them exactly (``shared/spec/rig.md``, "The comparison criteria").
+This module fixes one algorithm for each and applies it identically to the
+channels of any solver (the lumped reference, the MuJoCo replica). All
+channels are sampled uniformly from the release at t = time_s[0].
+
+1. Bridge displacement amplitude of the first wave [mm]. x0 = x(t0), the held
+   state. After release the bridge rises (the linear-cord models first sag a
+   few millimetres, because their cord starts 11.8 N above the held tension).
+   With the running maximum M(t) = max of x over [t0, t], the first wave ends
+   at t_end1, the first sample where x falls below the half level
+   (x0 + M(t))/2 after having risen, "having risen" meaning
+   M(t) - x0 >= RISE_FRACTION x (max x - x0) over the record (so that
+   micrometre ripple of the stiff contact mode at release cannot end the wave).
+   The amplitude is max x over [t0, t_end1] minus x0 (the whole record if x
+   never falls back); 0 if the bridge never rises above x0.
+
+2, 3. Acceleration amplitude excluding the first half-wave [m/s^2], trolley
+   and weight. The channel is first passed through the accelerometer model
+   (:func:`accelerometer`): the input is the ZEROED reading, i.e. the
+   coordinate acceleration (0 at rest, the gravity offset removed; for a
+   MuJoCo accelerometer sensor, its reading minus its reading in the held
+   state), and the sensor and its conditioning are a zero-phase 4th-order
+   Butterworth low-pass at ``params.ACCELEROMETER_CUTOFF_HZ``, the same for
+   every variant and solver. The held state before release is at rest, so the
+   record is extended backwards with zeros (the sensor's reading before the
+   thread is cut) before filtering, and the extension is dropped afterwards.
+   The record must be sampled at MIN_SAMPLE_RATE_HZ or faster, so that the
+   low-pass acts on the signal and not on its alias: the stiff contact mode
+   (1.08 kHz in the lumped model) sampled at 1 kHz aliases to about 80 Hz,
+   inside the passband, and doubles the nonlinear model's trolley amplitude.
+   On the filtered channel a(t), the first half-wave starts at the first
+   significant sample, |a| >= HALF_WAVE_FRACTION x max |a| (a near-zero start,
+   such as the cord-law models' almost balanced trolley, is no half-wave, and
+   its sign is no evidence), and ends at the first later sample of the
+   opposite sign or zero; the amplitude is max |a| over the rest of the record.
+
+4. Bounce duration [s]: the duration of the first flight, the first
+   separation interval lasting at least MIN_SEPARATION_S. A separation
+   interval is a maximal run of samples with ``bounce`` true (trolley off the
+   bridge), measured edge to edge on the sample times: from its first true
+   sample to the first false sample after it (to one sample interval past the
+   record's end if it never lands), so the resolution is one sample. 0.0 if
+   there is no such interval. The first flight is the paper's single measured
+   duration: after release the trolley makes one clean flight, and later
+   landings chatter in numerous, ever shorter hops whose count and length
+   depend on the contact model's details, not on the rig. Sub-millisecond
+   hops of the stiff contact mode (period 0.92 ms) also flicker at the
+   lift-off, before the flight itself; they are shorter than
+   MIN_SEPARATION_S, are not the flight, and are skipped (a plain "first run"
+   would report them: 0.5 ms for the nonlinear model at 10 kHz).
+   :func:`separations` lists every interval and :func:`total_separation_s`
+   sums them all.
+
+Each function raises ValueError for mismatched lengths, non-finite values,
+too short or non-uniformly sampled records.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import butter, sosfiltfilt
+
+from crane_mj import params as P
+
+RISE_FRACTION = 0.1
+"""Fraction of the record's total rise the bridge's running maximum must reach
+before the first wave may end (criterion 1)."""
+HALF_WAVE_FRACTION = 0.1
+"""Fraction of max |a| a sample must reach to start the first half-wave
+(criteria 2, 3)."""
+MIN_SAMPLE_RATE_HZ = 5000.0
+"""Slowest sample rate of an acceleration record [Hz]: above twice the contact
+mode's 1.08 kHz (criteria 2, 3 agree to 0.01 % at 5, 10 and 20 kHz; see
+tests/test_reference.py::test_criteria_converged_in_sample_rate)."""
+MIN_SEPARATION_S = 0.005
+"""Shortest separation counted as the trolley's flight (criterion 4) [s]:
+about five periods of the contact mode, a twelfth of the measured 0.060 s."""
+FILTER_ORDER = 4
+"""Order of the accelerometer's Butterworth low-pass (criteria 2, 3)."""
+PRE_RELEASE_PERIODS = 10.0
+"""Length of the zero (at rest) extension before release, in periods of the
+accelerometer's cutoff: long enough for the filter's transient to die out."""
+_UNIFORM_RTOL = 1e-6
+
+
+def _time_step(time_s: np.ndarray) -> float:
+    """Sample interval [s] of a uniformly sampled, increasing time vector."""
+    if time_s.ndim != 1 or time_s.size < 2:
+        raise ValueError("time_s must be a 1-D array of at least 2 samples")
+    if not np.all(np.isfinite(time_s)):
+        raise ValueError("time_s contains non-finite values")
+    steps = np.diff(time_s)
+    dt = float(np.mean(steps))
+    if dt <= 0.0 or np.max(np.abs(steps - dt)) > _UNIFORM_RTOL * dt:
+        raise ValueError("time_s must be strictly increasing and uniformly sampled")
+    return dt
+
+
+def _channel(name: str, values: np.ndarray, size: int) -> np.ndarray:
+    """``values`` as a finite float array of ``size`` samples."""
+    a = np.asarray(values, dtype=float)
+    if a.shape != (size,):
+        raise ValueError(f"{name} has shape {a.shape}; expected ({size},) like time_s")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains non-finite values")
+    return a
+
+
+def _bounce(values: np.ndarray, size: int) -> np.ndarray:
+    """``values`` as a boolean array of ``size`` samples."""
+    b = np.asarray(values)
+    if b.dtype != bool:
+        raise ValueError(f"bounce must be a boolean array, got dtype {b.dtype}")
+    if b.shape != (size,):
+        raise ValueError(f"bounce has shape {b.shape}; expected ({size},) like time_s")
+    return b
+
+
+def bridge_first_wave_amplitude_mm(time_s: np.ndarray, bridge_m: np.ndarray) -> float:
+    """Criterion 1: crest of the bridge's first wave above its held position [mm]."""
+    t = np.asarray(time_s, dtype=float)
+    _time_step(t)
+    x = _channel("bridge_m", bridge_m, t.size)
+    x0 = x[0]
+    total_rise = float(np.max(x) - x0)
+    if total_rise <= 0.0:
+        return 0.0
+    running_max = np.maximum.accumulate(x)
+    risen = running_max - x0 >= RISE_FRACTION * total_rise
+    fallen = np.flatnonzero(risen & (x < 0.5 * (x0 + running_max)))
+    end = fallen[0] if fallen.size else x.size
+    return float(np.max(x[:end]) - x0) * 1e3
+
+
+def accelerometer(
+    time_s: np.ndarray, acc: np.ndarray, cutoff_hz: float = P.ACCELEROMETER_CUTOFF_HZ
+) -> np.ndarray:
+    """The accelerometer channel [m/s^2] of a zeroed acceleration record ``acc``
+    [m/s^2] (0 at rest): zero-phase 4th-order Butterworth low-pass at
+    ``cutoff_hz`` [Hz], with the record preceded by the held state's rest."""
+    t = np.asarray(time_s, dtype=float)
+    dt = _time_step(t)
+    a = _channel("acc", acc, t.size)
+    rate = 1.0 / dt
+    if rate < MIN_SAMPLE_RATE_HZ * (1.0 - _UNIFORM_RTOL):
+        raise ValueError(
+            f"acceleration sampled at {rate:g} Hz; at least {MIN_SAMPLE_RATE_HZ:g} Hz is "
+            "needed so that the stiff contact mode does not alias into the passband"
+        )
+    if not 0.0 < cutoff_hz < 0.5 * rate:
+        raise ValueError(f"cutoff_hz={cutoff_hz} must lie in (0, {0.5 * rate}) Hz")
+    sos = butter(FILTER_ORDER, cutoff_hz, btype="low", fs=1.0 / dt, output="sos")
+    pre = math.ceil(PRE_RELEASE_PERIODS / (cutoff_hz * dt))
+    padded = np.concatenate([np.zeros(pre), a])
+    return sosfiltfilt(sos, padded)[pre:]
+
+
+def amplitude_after_first_half_wave(acc: np.ndarray) -> float:
+    """Criteria 2, 3: max |a| after the first half-wave of ``acc`` (same units).
+
+    The first half-wave starts at the first sample with |a| >=
+    HALF_WAVE_FRACTION x max |a| and ends at the first later sample whose sign
+    is opposite to it or zero."""
+    a = np.asarray(acc, dtype=float)
+    if a.ndim != 1 or not np.all(np.isfinite(a)):
+        raise ValueError("acceleration must be a 1-D array of finite values")
+    peak = float(np.max(np.abs(a))) if a.size else 0.0
+    if peak == 0.0:
+        raise ValueError("acceleration record is identically zero")
+    start = int(np.flatnonzero(np.abs(a) >= HALF_WAVE_FRACTION * peak)[0])
+    changed = np.flatnonzero(math.copysign(1.0, a[start]) * a[start:] <= 0.0)
+    if changed.size == 0:
+        raise ValueError("acceleration record never changes sign: no second half-wave")
+    return float(np.max(np.abs(a[start + changed[0]:])))
+
+
+def separations(time_s: np.ndarray, bounce: np.ndarray) -> list[tuple[float, float]]:
+    """Separation intervals (start [s], end [s]): maximal runs of ``bounce``,
+    from the first true sample to the first false one after it (one sample
+    interval past the last sample if the record ends separated)."""
+    t = np.asarray(time_s, dtype=float)
+    dt = _time_step(t)
+    b = _bounce(bounce, t.size)
+    edges = np.diff(np.concatenate([[False], b, [False]]).astype(np.int8))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1)
+    end_times = np.append(t, t[-1] + dt)
+    return [(float(t[s]), float(end_times[e])) for s, e in zip(starts, ends, strict=True)]
+
+
+def bounce_duration_s(time_s: np.ndarray, bounce: np.ndarray) -> float:
+    """Criterion 4: duration of the first separation lasting at least
+    MIN_SEPARATION_S [s]; 0.0 if none."""
+    for start, end in separations(time_s, bounce):
+        if end - start >= MIN_SEPARATION_S:
+            return end - start
+    return 0.0
+
+
+def total_separation_s(time_s: np.ndarray, bounce: np.ndarray) -> float:
+    """Total time the trolley spends separated, over all intervals [s]."""
+    return float(sum(end - start for start, end in separations(time_s, bounce)))
+
+
+def criteria(
+    time_s: np.ndarray,
+    bridge_m: np.ndarray,
+    trolley_acc_m_s2: np.ndarray,
+    weight_acc_m_s2: np.ndarray,
+    bounce: np.ndarray,
+) -> dict[str, float]:
+    """The paper's four criteria of one record.
+
+    Inputs: sample times [s] from the release, the bridge midspan displacement
+    [m] (up positive), the zeroed trolley and weight accelerations [m/s^2],
+    and the bounce channel (true while the trolley is off the bridge).
+    """
+    t = np.asarray(time_s, dtype=float)
+    _time_step(t)
+    trolley = _channel("trolley_acc_m_s2", trolley_acc_m_s2, t.size)
+    weight = _channel("weight_acc_m_s2", weight_acc_m_s2, t.size)
+    return {
+        "bridge_displacement_amplitude_mm": bridge_first_wave_amplitude_mm(t, bridge_m),
+        "trolley_acceleration_amplitude_m_s2": amplitude_after_first_half_wave(
+            accelerometer(t, trolley)
+        ),
+        "weight_acceleration_amplitude_m_s2": amplitude_after_first_half_wave(
+            accelerometer(t, weight)
+        ),
+        "bounce_duration_s": bounce_duration_s(t, bounce),
+    }

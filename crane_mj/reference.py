@@ -1,0 +1,291 @@
+"""Reference solver of the paper's three-mass equations (Gavrilov 2016).
+
+Coordinates, all in metres and UP POSITIVE (the paper writes negative downward
+values; the physics is the same): X1 the bridge's midspan, X2 the trolley,
+X3 the weight, each a displacement from the unloaded, spring-free
+configuration. With the contact penetration p = X1 - X2, the contact force
+N(p) [N] (positive in compression: it pushes the trolley up and the bridge
+down), the cord elongation e = X2 - X3 and the cord tension T(e) [N]
+(positive in tension: it pulls the trolley down and the weight up):
+
+    m1 X1'' = -c1 X1 - mu X1' - N - mu (X1' - X2') - m1 g
+    m2 X2'' =  N + mu (X1' - X2') - T - mu (X2' - X3') - m2 g
+    m3 X3'' =  T + mu (X2' - X3') - m3 g
+
+c1 [N/m] and m1 [kg] are the identified bridge stiffness and modal mass
+(:func:`crane_mj.identify.identified`); m2, m3, mu = 5 kg/s and g come from
+:mod:`crane_mj.params`. The three dampers act always, whether or not the
+contact or the cord is engaged, as in the paper.
+
+Force laws per variant (:mod:`crane_mj.variants`):
+
+- bilateral contact: N = C2 p, C2 = 1e7 N/m;
+- one-sided contact: the paper's arctan switch on the stiffness,
+  N = c(p) p with c(x) = C2/pi arctan(k x) + C2/2, k = 1e6 1/m. The switch is
+  smooth: in separation (p < 0) it leaves a small attraction that tends to
+  C2/(pi k) = 3.18 N for the contact, kept as the paper wrote it;
+- linear cord, bilateral ("linear"): T = 680 e;
+- linear cord, one-sided ("linear-stiffness"): T = c(e) e with the same
+  switch and C = 680 N/m;
+- cord law, bilateral ("linear-geometry"): T = y(|e|) e, the law of Eq. 1
+  applied to the absolute elongation, so the cord pushes in compression;
+- cord law, one-sided ("nonlinear"): T = y(e) e, zero when slack. The law is
+  already zero for e <= 0, so it is NOT multiplied by the arctan switch as
+  well: a second switch would only halve the stiffness near e = 0 and change
+  nothing a cord does.
+
+Initial conditions are the paper's, used exactly as published:
+X1 = X2 = -69.3 mm, X3 = X2 - (held cord elongation of the variant: 142.3 mm
+with the cord law, 118.9 mm with the linear cord), all velocities zero. They
+are not all static: the bridge stiffness c1 is identified from the cord law's
+held tension 69.0 N, while the linear-cord models start with
+680 N/m x 118.9 mm = 80.9 N; and an arctan contact at p = 0 carries no force,
+so the contact is loaded only as the masses move: the release rings the
+stiff contact mode (1.08 kHz in the linear model), which decays in about
+0.1 s and is rung again at every landing. Both facts are part of the
+published models and are kept.
+
+Integration: scipy's Radau IIA (order 5, the method family of the paper's
+MathCAD solver) with the analytic Jacobian; output sampled at
+``sample_rate_hz`` (default params.SAMPLE_RATE_HZ) by the solver's dense
+output, accelerations X2'', X3'' evaluated from the right-hand side at the
+samples (the coordinate accelerations a zeroed accelerometer reads). The
+comparison criteria need the accelerations sampled at
+metrics.MIN_SAMPLE_RATE_HZ or faster, so that the contact ringing does not
+alias into the accelerometer's passband.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.linalg import eigh
+
+from crane_mj import cord, identify, variants
+from crane_mj import params as P
+
+DEFAULT_RTOL = 1e-6
+"""Default relative tolerance of the Radau solver. Justified by
+tests/test_reference.py::test_criteria_converged_in_tolerance: 10x tighter
+tolerances change each criterion by less than 0.1 % (observed: below 1e-5,
+and below 2e-6 against 100x tighter ones, for all four variants)."""
+DEFAULT_ATOL = 1e-8
+"""Default absolute tolerance of the Radau solver [m and m/s]; see
+:data:`DEFAULT_RTOL`."""
+
+ForceLaw = Callable[[float], tuple[float, float]]
+"""A spring law: deformation [m] -> (force [N], slope dForce/ddeformation [N/m])."""
+
+
+@dataclass(frozen=True)
+class ReferenceResult:
+    """Channels of one reference run, sampled at the output rate.
+
+    ``time_s`` [s]; ``bridge_m``, ``trolley_m``, ``weight_m``: X1, X2, X3 [m],
+    up positive, from the unloaded configuration; ``trolley_acc_m_s2``,
+    ``weight_acc_m_s2``: X2'', X3'' [m/s^2] (coordinate accelerations, zero at
+    rest, i.e. a zeroed accelerometer's reading before band-limiting);
+    ``contact_force_n``: N [N], positive in compression; ``cord_tension_n``:
+    T [N], positive in tension; ``bounce``: p < 0, the trolley above the
+    bridge (for the bilateral-contact variants: the contact spring in
+    tension, holding the trolley down); ``variant``: the model's name.
+    """
+
+    time_s: np.ndarray
+    bridge_m: np.ndarray
+    trolley_m: np.ndarray
+    weight_m: np.ndarray
+    trolley_acc_m_s2: np.ndarray
+    weight_acc_m_s2: np.ndarray
+    contact_force_n: np.ndarray
+    cord_tension_n: np.ndarray
+    bounce: np.ndarray
+    variant: str
+
+
+def switched_spring(x: float, stiffness_N_m: float) -> tuple[float, float]:
+    """The paper's one-sided spring: force c(x) x with the arctan switch
+    c(x) = C/pi arctan(k x) + C/2, k = params.SWITCH_K_1_M [1/m].
+
+    Returns (force [N], slope [N/m]) at deformation x [m] (positive = engaged).
+    Evaluated as c = C/pi atan2(1, -k x), the same function without the
+    cancellation of arctan(k x) + pi/2 deep in separation.
+    """
+    kx = P.SWITCH_K_1_M * x
+    c = stiffness_N_m / math.pi * math.atan2(1.0, -kx)
+    slope = c + stiffness_N_m / math.pi * kx / (1.0 + kx * kx)
+    return c * x, slope
+
+
+def _linear_spring(stiffness_N_m: float) -> ForceLaw:
+    """Bilateral linear spring: force C x [N], slope C [N/m]."""
+
+    def law(x: float) -> tuple[float, float]:
+        return stiffness_N_m * x, stiffness_N_m
+
+    return law
+
+
+def _cord_law_slope(x: float) -> float:
+    """dT/dx [N/m] of the cord law T = y(x) x of Eq. 1 at elongation x [m]."""
+    if x <= 0.0:
+        return 0.0
+    if x <= P.CORD_D_M:
+        return P.CORD_C3_N_M
+    decay = math.exp(-P.CORD_C_1_M * x)
+    return P.CORD_A_N_M + P.CORD_B_N_M * decay * (1.0 - P.CORD_C_1_M * x)
+
+
+def _cord_one_sided(x: float) -> tuple[float, float]:
+    """Cord law, slack below zero elongation: (y(x) x [N], slope [N/m])."""
+    return cord.tension_scalar(x), _cord_law_slope(x)
+
+
+def _cord_bilateral(x: float) -> tuple[float, float]:
+    """Cord law on |x|, odd in x (pushes in compression): (y(|x|) x [N], slope [N/m])."""
+    magnitude = abs(x)
+    return math.copysign(cord.tension_scalar(magnitude), x), _cord_law_slope(magnitude)
+
+
+def _one_sided(stiffness_N_m: float) -> ForceLaw:
+    """:func:`switched_spring` with a fixed stiffness C [N/m]."""
+
+    def law(x: float) -> tuple[float, float]:
+        return switched_spring(x, stiffness_N_m)
+
+    return law
+
+
+def force_laws(variant: str) -> tuple[ForceLaw, ForceLaw]:
+    """(contact law N(p), cord law T(e)) of ``variant``; each maps a
+    deformation [m] to (force [N], slope [N/m])."""
+    v = variants.get(variant)
+    if v.one_sided_contact:
+        contact = _one_sided(P.CONTACT_STIFFNESS_N_M)
+        cord_law = _cord_one_sided if v.cord_law else _one_sided(P.CORD_LINEAR_N_M)
+    else:
+        contact = _linear_spring(P.CONTACT_STIFFNESS_N_M)
+        cord_law = _cord_bilateral if v.cord_law else _linear_spring(P.CORD_LINEAR_N_M)
+    return contact, cord_law
+
+
+def initial_state(variant: str) -> np.ndarray:
+    """The paper's held state [X1, X2, X3, X1', X2', X3'] [m, m/s], up positive."""
+    x1 = -P.HELD_BRIDGE_DEFLECTION_M
+    x3 = x1 - variants.held_cord_elongation_m(variant)
+    return np.array([x1, x1, x3, 0.0, 0.0, 0.0])
+
+
+def _masses() -> tuple[float, float, float, float]:
+    """(c1 [N/m], m1, m2, m3 [kg]) of the lumped model."""
+    ident = identify.identified()
+    return ident.c1_N_m, ident.m1_kg, P.TROLLEY_MASS_KG, P.WEIGHT_MASS_KG
+
+
+def _system(
+    variant: str,
+) -> tuple[Callable[[float, np.ndarray], np.ndarray], Callable[[float, np.ndarray], np.ndarray]]:
+    """Right-hand side f(t, y) and its Jacobian df/dy for the state
+    y = [X1, X2, X3, X1', X2', X3'] of ``variant``."""
+    contact, cord_law = force_laws(variant)
+    c1, m1, m2, m3 = _masses()
+    mu = P.DAMPING_KG_S
+    g = P.GRAVITY_M_S2
+
+    def rhs(_t: float, y: np.ndarray) -> np.ndarray:
+        x1, x2, x3, v1, v2, v3 = y
+        n, _ = contact(x1 - x2)
+        t, _ = cord_law(x2 - x3)
+        d12 = mu * (v1 - v2)
+        d23 = mu * (v2 - v3)
+        return np.array([
+            v1,
+            v2,
+            v3,
+            (-c1 * x1 - mu * v1 - n - d12) / m1 - g,
+            (n + d12 - t - d23) / m2 - g,
+            (t + d23) / m3 - g,
+        ])
+
+    def jac(_t: float, y: np.ndarray) -> np.ndarray:
+        x1, x2, x3 = y[0], y[1], y[2]
+        _, kn = contact(x1 - x2)
+        _, kt = cord_law(x2 - x3)
+        return np.array([
+            [0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+            [(-c1 - kn) / m1, kn / m1, 0.0, -2.0 * mu / m1, mu / m1, 0.0],
+            [kn / m2, (-kn - kt) / m2, kt / m2, mu / m2, -2.0 * mu / m2, mu / m2],
+            [0.0, kt / m3, -kt / m3, 0.0, mu / m3, -mu / m3],
+        ])
+
+    return rhs, jac
+
+
+def simulate(
+    variant: str,
+    duration_s: float = 3.0,
+    sample_rate_hz: float = P.SAMPLE_RATE_HZ,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+) -> ReferenceResult:
+    """Free damped vibration after the hook is cut, from the paper's ICs.
+
+    Integrates the three-mass equations of ``variant`` over ``duration_s`` [s]
+    with Radau IIA at tolerances ``rtol``/``atol`` and samples every channel at
+    ``sample_rate_hz`` [Hz], from t = 0 inclusive.
+    """
+    if not (duration_s > 0.0 and sample_rate_hz > 0.0):
+        raise ValueError("duration_s and sample_rate_hz must be positive")
+    rhs, jac = _system(variant)
+    contact, cord_law = force_laws(variant)
+    samples = int(math.floor(duration_s * sample_rate_hz + 1e-9)) + 1
+    time = np.arange(samples) / sample_rate_hz
+    sol = solve_ivp(
+        rhs, (0.0, float(time[-1])), initial_state(variant), method="Radau",
+        t_eval=time, jac=jac, rtol=rtol, atol=atol,
+    )
+    if not sol.success:
+        raise RuntimeError(f"Radau failed for variant {variant!r}: {sol.message}")
+    y = sol.y
+    acc = np.array([rhs(0.0, y[:, i])[3:] for i in range(samples)]).T
+    penetration = y[0] - y[1]
+    elongation = y[1] - y[2]
+    return ReferenceResult(
+        time_s=time,
+        bridge_m=y[0],
+        trolley_m=y[1],
+        weight_m=y[2],
+        trolley_acc_m_s2=acc[1],
+        weight_acc_m_s2=acc[2],
+        contact_force_n=np.array([contact(p)[0] for p in penetration]),
+        cord_tension_n=np.array([cord_law(e)[0] for e in elongation]),
+        bounce=penetration < 0.0,
+        variant=variant,
+    )
+
+
+def linear_system_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mass [kg], damping [kg/s] and stiffness [N/m] matrices (M, C, K) of the
+    linear model ("linear", model 1) for u = [X1, X2, X3]: M u'' + C u' + K u
+    = -g M [1, 1, 1]. Dampers mu on X1', X1' - X2', X2' - X3'; springs c1 to
+    ground, C2 between bridge and trolley, 680 N/m between trolley and weight."""
+    c1, m1, m2, m3 = _masses()
+    mu = P.DAMPING_KG_S
+    c2 = P.CONTACT_STIFFNESS_N_M
+    c3 = P.CORD_LINEAR_N_M
+    mass = np.diag([m1, m2, m3])
+    damping = mu * np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 1.0]])
+    stiffness = np.array([[c1 + c2, -c2, 0.0], [-c2, c2 + c3, -c3], [0.0, -c3, c3]])
+    return mass, damping, stiffness
+
+
+def natural_frequencies_hz() -> np.ndarray:
+    """Undamped natural frequencies [Hz] of the linear model, ascending."""
+    mass, _, stiffness = linear_system_matrices()
+    return np.sqrt(eigh(stiffness, mass, eigvals_only=True)) / (2.0 * math.pi)
