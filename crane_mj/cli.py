@@ -120,7 +120,9 @@ def _params(args: argparse.Namespace) -> None:
 
 
 def _commands() -> list:
-    return [_add_drop, _add_params]
+    from crane_mj import shake
+
+    return [_add_drop, _add_params, shake.add_parser]
 
 
 def main(argv: list[str] | None = None) -> int:

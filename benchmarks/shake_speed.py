@@ -1,0 +1,44 @@
+"""Shake-test speed on one core: a 30 s record, wall time and real-time factor.
+
+The record is a 30 s Kanai-Tajimi synthetic (seed 1, vertical, design PGA
+0.2 g, so 0.18 g vertical), run
+for each variant at the rig's step (0.5 ms, one step per sample). Reported:
+the simulation loop's wall time (``Run.wall_time_s``), the whole shake
+(motion preparation, simulation, summary with its response-spectrum estimate)
+and the real-time factor, simulated seconds per wall second, of each.
+
+Run: OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/shake_speed.py
+"""
+
+from __future__ import annotations
+
+import time
+
+from crane_mj import rig, shake
+from crane_mj.variants import VARIANTS
+
+DURATION_S = 30.0
+
+
+def main(repeats: int = 3) -> None:
+    dt = rig.make_rig().model.opt.timestep
+    motion = shake.load_motion(shake.Source(synthetic=1), dt, DURATION_S).motion
+    print(f"{motion.name}: {DURATION_S:g} s at {dt * 1e3:g} ms steps "
+          f"({round(DURATION_S / dt)} steps)")
+    for variant in VARIANTS:
+        r = rig.make_rig(variant=variant)
+        best_sim = best_total = float("inf")
+        for _ in range(repeats):
+            start = time.perf_counter()
+            base = shake.base_motion(motion, "vertical", DURATION_S, dt,
+                                     shake.DEFAULT_GENERATED_PGA_G)
+            result = shake.shake(r, base)
+            shake.summary(r, result)
+            best_total = min(best_total, time.perf_counter() - start)
+            best_sim = min(best_sim, result.run.wall_time_s)
+        print(f"{variant:17s} simulation {best_sim:6.2f} s wall ({DURATION_S / best_sim:5.1f}x "
+              f"real time); whole shake {best_total:6.2f} s ({DURATION_S / best_total:5.1f}x)")
+
+
+if __name__ == "__main__":
+    main()
