@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crane_mj import mjcf, outputs, variants
+from crane_mj import argtypes, mjcf, outputs, variants
 from crane_mj import params as P
 from crane_mj.errors import CraneError
 
@@ -29,22 +29,13 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
-    if not (value > 0 and np.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
-    return value
-
-
 def _add_drop(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("drop", help="hook-release test: release the held rig, record the channels")
     p.add_argument("--model", type=Path, default=mjcf.MODEL_PATH, help="MJCF file of the rig")
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
-    p.add_argument("--duration", type=_positive, default=3.0, help="simulated seconds")
-    p.add_argument("--rate", type=_positive, default=P.SAMPLE_RATE_HZ, help="sample rate, Hz")
+    p.add_argument("--duration", type=argtypes.positive, default=3.0, help="simulated seconds")
+    p.add_argument("--rate", type=argtypes.positive, default=P.SAMPLE_RATE_HZ,
+                   help="sample rate, Hz")
     p.add_argument("--rrd", type=Path, default=None,
                    help=f"recording file (default {DEFAULT_DROP_RRD})")
     p.add_argument("--csv", type=Path, default=None, help="write the channels as CSV")

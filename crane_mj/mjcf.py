@@ -296,7 +296,7 @@ def contact_solref() -> tuple[float, float]:
     positions 1 um apart; the slope is the force per unit penetration per
     unit k, and k = C2 / slope (the force law is linear in k). The contact
     carries no damping of its own: the paper's mu acts in parallel, through
-    the ``damper_contact`` tendon. ``tests/test_contact.py`` measures the
+    the ``trolley_bridge`` tendon. ``tests/test_contact.py`` measures the
     resulting stiffness in a static equilibrium.
     """
     provisional = cordforce.compile_xml(_xml((-1.0, 0.0), ""))

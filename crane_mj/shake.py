@@ -71,8 +71,8 @@ import numpy as np
 from scipy.linalg import eigh
 from scipy.signal import butter, sosfiltfilt
 
+from crane_mj import argtypes, metrics, outputs, reference, simulate, spectra, variants
 from crane_mj import groundmotion as gm
-from crane_mj import metrics, outputs, reference, simulate, spectra, variants
 from crane_mj import params as P
 from crane_mj.errors import CraneError
 from crane_mj.rig import Rig, make_rig
@@ -733,28 +733,6 @@ def _plot_format(path: Path) -> str:
 # --- command line ----------------------------------------------------------------
 
 
-def _positive(text: str) -> float:
-    """argparse type: a positive finite number."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
-    return value
-
-
-def _seed(text: str) -> int:
-    """argparse type: a non-negative integer seed."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: '{text}'") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
-    return value
-
-
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``crane-mj shake``."""
     p = sub.add_parser(
@@ -768,11 +746,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     src.add_argument("--fema", metavar="NAME_OR_INDEX",
                      help="FEMA P695 component (far-field index 0-43, or a name such as "
                      "NORTHR/MUL009); needs crane_mj[records]")
-    src.add_argument("--synthetic", type=_seed, metavar="SEED",
+    src.add_argument("--synthetic", type=argtypes.non_negative_int, metavar="SEED",
                      help="Kanai-Tajimi synthetic with this seed")
-    src.add_argument("--sine", type=_positive, metavar="HZ", help="sine of this frequency")
+    src.add_argument("--sine", type=argtypes.positive, metavar="HZ", help="sine of this frequency")
     scale = p.add_mutually_exclusive_group()
-    scale.add_argument("--pga", type=_positive, metavar="G",
+    scale.add_argument("--pga", type=argtypes.positive, metavar="G",
                        help="scale to this peak ground acceleration [g] (records driving the "
                        f"vertical get {gm.VERTICAL_TO_HORIZONTAL:g} of it); default: records "
                        f"as recorded, sine and synthetic {DEFAULT_GENERATED_PGA_G:g} g")
@@ -781,7 +759,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--component", choices=COMPONENTS, default="vertical",
                    help="direction(s) the base moves in (default vertical)")
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
-    p.add_argument("--duration", type=_positive, default=None,
+    p.add_argument("--duration", type=argtypes.positive, default=None,
                    help=f"simulated seconds (default: the motion's length + "
                    f"{FREE_VIBRATION_S:g} s of free vibration); a sine or synthetic lasts "
                    f"--duration, else {SINE_DURATION_S:g} s or {SYNTHETIC_DURATION_S:g} s")
