@@ -1,7 +1,10 @@
 """Timestep convergence of the drop test (justifies params.TIMESTEP_S).
 
-For each timestep: peak |bridge displacement|, peak cord tension and the four
-criteria; the change from halving the timestep must stay under 1% for the peaks.
+For each timestep, the nonlinear and linear variants are dropped for 3 s and
+sampled at every step: peak |bridge displacement|, peak cord tension and the
+paper's four criteria (the acceleration criteria only where the step rate
+reaches metrics.MIN_SAMPLE_RATE_HZ). The last columns give each value's
+change against the finest step.
 Run: python benchmarks/timestep_convergence.py
 """
 
@@ -11,30 +14,38 @@ import numpy as np
 
 from crane_mj import metrics, rig, simulate
 
+TIMESTEPS_S = (1e-3, 5e-4, 4e-4, 2e-4, 1e-4, 5e-5)
 
-def peaks(timestep: float) -> dict[str, float]:
-    r = rig.make_rig()
+
+def figures(variant: str, timestep: float) -> dict[str, float]:
+    r = rig.make_rig(variant=variant)
     r.model.opt.timestep = timestep
-    run = simulate.drop(r, 3.0, sample_rate_hz=500.0)  # a whole number of steps for each
-    return {"peak_bridge_mm": float(np.abs(run.bridge).max() * 1e3),
-            "peak_cord_n": float(run.cord_tension.max()),
-            "first_wave_mm": metrics.bridge_first_wave_amplitude_mm(run.time, run.bridge),
-            "first_separation_s": metrics.bounce_duration_s(run.time, run.bounce > 0),
-            "wall_s": run.wall_time_s}
+    run = simulate.drop(r, 3.0, sample_rate_hz=1.0 / timestep)
+    out = {"peak_bridge_mm": float(np.abs(run.bridge).max() * 1e3),
+           "peak_cord_n": float(run.cord_tension.max()),
+           "first_wave_mm": metrics.bridge_first_wave_amplitude_mm(run.time, run.bridge),
+           "bounce_s": metrics.bounce_duration_s(run.time, run.bounce > 0)}
+    if 1.0 / timestep >= metrics.MIN_SAMPLE_RATE_HZ * (1 - 1e-9):
+        for name, acc in (("trolley_acc", run.trolley_acc), ("weight_acc", run.weight_acc)):
+            filtered = metrics.accelerometer(run.time, acc)
+            out[name] = metrics.amplitude_after_first_half_wave(filtered)
+    out["wall_s"] = run.wall_time_s
+    return out
 
 
 def main() -> None:
-    rows = {dt: peaks(dt) for dt in (2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4)}
-    keys = list(next(iter(rows.values())))
-    print("timestep_s " + " ".join(f"{k[:22]:>22s}" for k in keys))
-    for dt, row in rows.items():
-        print(f"{dt:<10g} " + " ".join(f"{row[k]:22.5g}" for k in keys))
-    dts = list(rows)
-    for coarse, fine in zip(dts, dts[1:], strict=False):
-        change = {k: abs(rows[coarse][k] / rows[fine][k] - 1) for k in ("peak_bridge_mm",
-                                                                         "peak_cord_n")}
-        print(f"halving {coarse:g} -> {fine:g}: " + ", ".join(f"{k} {v:.3%}" for k, v in
-                                                               change.items()))
+    for variant in ("nonlinear", "linear"):
+        rows = {dt: figures(variant, dt) for dt in TIMESTEPS_S}
+        finest = rows[TIMESTEPS_S[-1]]
+        keys = [k for k in finest if k != "wall_s"]
+        print(f"variant {variant}")
+        print("timestep_s " + " ".join(f"{k:>15s}" for k in [*keys, "wall_s"]) + "   change vs "
+              f"{TIMESTEPS_S[-1]:g} s")
+        for dt, row in rows.items():
+            values = " ".join(f"{row[k]:15.5g}" if k in row else f"{'-':>15s}"
+                              for k in [*keys, "wall_s"])
+            change = " ".join(f"{row[k] / finest[k] - 1:+.2%}" for k in keys if k in row)
+            print(f"{dt:<10g} {values}   {change}")
 
 
 if __name__ == "__main__":

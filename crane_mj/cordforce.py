@@ -5,11 +5,21 @@ along the cord: MuJoCo maps it to the joints through the tendon's moment arms.
 The callback reads everything from the model's ``actuator_biasprm`` (written by
 :mod:`crane_mj.mjcf` from :mod:`crane_mj.params`):
 
-    biasprm = [rest length L0 [m], mode, a [N/m], b [N/m], c [1/m], d [m], C3 [N/m]]
+    biasprm = [rest length L0 [m], mode, a [N/m], b [N/m], c [1/m], d [m], C3 [N/m],
+               k [N/m]]
 
 mode 1: the law with slack, F = y(x) x for x > 0, 0 otherwise (model 4);
-mode 2: the law on |x|, F = y(|x|) x: the cord pushes when compressed (model 2).
+mode 2: the law on |x|, F = y(|x|) x: the cord pushes when compressed (model 2);
+mode 3: the linear cord with slack, F = k x for x > 0, 0 otherwise (model 3);
+mode 4: the linear cord both ways, F = k x (model 1).
 x = tendon length - L0. The bias is -F (a tension shortens the tendon).
+
+Every variant's cord goes through this callback, so MuJoCo integrates the cord
+force explicitly (semi-implicit Euler, no numerical damping of the 1.96 Hz
+weight mode). As the cord tendon's own spring it would enter the ``discrete``
+integrator's implicit metric, whose backward-Euler dissipation (about
+omega h / 2) made the linear rig's resonance 8 % low at 0.5 ms
+(tests/test_shake.py).
 
 MuJoCo callbacks are global per process; this one serves every rig in the
 process because it reads its law from the model it is called with.
@@ -25,6 +35,8 @@ import mujoco
 
 MODE_SLACK = 1.0
 MODE_ABSOLUTE = 2.0
+MODE_LINEAR_SLACK = 3.0
+MODE_LINEAR_BOTH = 4.0
 
 
 def law_tension(x: float, a: float, b: float, c: float, d: float, c3: float) -> float:
@@ -38,9 +50,14 @@ def act_bias(model: mujoco.MjModel, data: mujoco.MjData, actuator_id: int) -> fl
     """mjcb_act_bias: the cord force along the tendon [N], negative in tension."""
     p = model.actuator_biasprm[actuator_id]
     x = data.actuator_length[actuator_id] - p[0]
+    mode = p[1]
+    if mode >= MODE_LINEAR_SLACK:
+        if x > 0.0 or mode == MODE_LINEAR_BOTH:
+            return -p[7] * x
+        return 0.0
     if x > 0.0:
         return -law_tension(x, p[2], p[3], p[4], p[5], p[6])
-    if p[1] == MODE_ABSOLUTE and x < 0.0:
+    if mode == MODE_ABSOLUTE and x < 0.0:
         return law_tension(-x, p[2], p[3], p[4], p[5], p[6])
     return 0.0
 

@@ -124,9 +124,11 @@ def _xml(contact_solref: tuple[float, float], keyframes: str) -> str:
     closing = "\n".join(f"{indent * (i + 2)}</body>" for i in reversed(range(n)))
     chain = "\n".join(bodies) + "\n" + closing
 
-    # biasprm of the cord actuator: rest length, mode (1: law, slack), the law's constants
+    # biasprm of the cord actuator: rest length, mode (1: law, slack), the law's
+    # constants, the linear cord's stiffness (see crane_mj.cordforce)
     bias = _vec(
-        P.CORD_REST_LENGTH_M, 1, P.CORD_A_N_M, P.CORD_B_N_M, P.CORD_C_1_M, P.CORD_D_M, P.CORD_C3_N_M
+        P.CORD_REST_LENGTH_M, 1, P.CORD_A_N_M, P.CORD_B_N_M, P.CORD_C_1_M, P.CORD_D_M,
+        P.CORD_C3_N_M, P.CORD_LINEAR_N_M,
     )
     ropes = "\n".join(
         f'    <geom name="guide_rope_{j}" class="visual" type="cylinder" size="0.0015"'

@@ -60,13 +60,24 @@ SECTION_WIDTH_M = 0.010
 """Bar width (horizontal, across the span) [m]: the spec's plausible 10 x 12 mm bar."""
 SECTION_HEIGHT_M = 0.012
 """Bar height (vertical) [m]: converts curvature to surface strain, eps = kappa*h/2."""
-TIMESTEP_S = 5.0e-4
+TIMESTEP_S = 2.0e-4
 """Integration timestep [s] of MuJoCo's ``discrete`` integrator (implicit in the
-contact and the hinge springs, so stable above the contact's 3 kHz). Justified
-by benchmarks/timestep_convergence.py: halving it changes the peak bridge
-displacement and peak cord tension by under 1%."""
-SAMPLE_RATE_HZ = 1000.0
-"""Default recording sample rate of the channels [Hz]."""
+contact and the hinge springs, so stable above the contact's 3 kHz). Chosen by
+measurement:
+
+- drop-test convergence (benchmarks/timestep_convergence.py): the four
+  criteria at 0.2 ms are within 0.5 % of their values at 0.05 ms;
+- the linear rig's steady resonance (tests/test_shake.py): backward Euler's
+  numerical damping of about omega h / 2 on the bridge's hinge springs leaves
+  the first mode 2 % low at 0.2 ms (4.4 % at 0.5 ms, outside the 3 % the
+  shake tests need);
+- one step per sample at :data:`SAMPLE_RATE_HZ`, so the accelerometer model
+  sees every step and the 1.08 kHz contact mode cannot alias.
+"""
+SAMPLE_RATE_HZ = 5000.0
+"""Default recording sample rate of the channels [Hz]: every step (the
+accelerometer model, :func:`crane_mj.metrics.accelerometer`, needs at least
+``metrics.MIN_SAMPLE_RATE_HZ``)."""
 ACCELEROMETER_CUTOFF_HZ = 50.0
 """Cutoff of the accelerometer channels' low-pass (zero-phase 4th-order
 Butterworth, :func:`crane_mj.metrics.accelerometer`) [Hz]. Chosen: a typical

@@ -6,9 +6,9 @@ The variants differ only in two switches (:mod:`crane_mj.variants`):
   compression, nothing when the trolley lifts off); or bilateral, the contact
   pair off and the ``trolley_bridge`` tendon given the stiffness C2 about the
   touching length (it pulls as it pushes, so the trolley cannot lift off);
-- cord: the law through the ``cord_law`` actuator's callback (with slack, or on
-  |x| for the bilateral variant); or the linear 680 N/m as the cord tendon's
-  own spring, one-sided (dead band below the natural length) or bilateral.
+- cord: through the ``cord_law`` actuator's callback, always: the law (with
+  slack, or on |x| for the bilateral variant) or the linear 680 N/m
+  (one-sided, or bilateral); see :mod:`crane_mj.cordforce`.
 
 Initial state at release (the paper's initial conditions): the bridge and the
 trolley in the held state measured on the rig (69.3 mm, static with the cord
@@ -122,18 +122,10 @@ def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
     cord_id = model.tendon("cord").id
     act_id = model.actuator("cord_law").id
     lever_id = model.tendon("trolley_bridge").id
-    rest = float(model.actuator_biasprm[act_id, 0])
-    if variant.cord_law:
-        model.actuator_biastype[act_id] = mujoco.mjtBias.mjBIAS_USER
-        model.actuator_biasprm[act_id, 1] = (
-            cordforce.MODE_SLACK if variant.one_sided_contact else cordforce.MODE_ABSOLUTE
-        )
-        model.tendon_stiffness[cord_id] = 0.0
-    else:
-        model.actuator_biastype[act_id] = mujoco.mjtBias.mjBIAS_NONE
-        model.tendon_stiffness[cord_id] = P.CORD_LINEAR_N_M
-        low = 0.0 if variant.one_sided_contact else rest
-        model.tendon_lengthspring[cord_id] = (low, rest)
+    modes = {(True, True): cordforce.MODE_SLACK, (True, False): cordforce.MODE_ABSOLUTE,
+             (False, True): cordforce.MODE_LINEAR_SLACK, (False, False): cordforce.MODE_LINEAR_BOTH}
+    model.actuator_biasprm[act_id, 1] = modes[variant.cord_law, variant.one_sided_contact]
+    model.tendon_stiffness[cord_id] = 0.0
     contact_bit = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     if variant.one_sided_contact:
         model.opt.disableflags &= ~contact_bit

@@ -4,6 +4,13 @@ Python runs once per recorded sample, not per step: ``mj_step`` advances the
 steps between samples in C. Each sample keeps the sensor vector and qpos; the
 channels are computed from them afterwards, vectorised.
 
+Sample i describes the state at its time stamp t_i exactly: MuJoCo evaluates
+the sensors in the forward pass at the start of a step, so the sensors of t_i
+are read after the first step leaving t_i (and qpos before it). Acceleration
+sensors then read that step's step map (v(t_i + h) - v(t_i)) / h under the
+``discrete`` integrator: the mean acceleration over the step, what a real
+accelerometer averaging over one timestep measures.
+
 A diverging simulation (a MuJoCo instability warning, or a non-finite state)
 stops with :class:`SimulationDivergedError` naming the simulated time.
 """
@@ -124,8 +131,9 @@ def run(
     """Advance ``rig`` from its current state for ``duration_s`` and record it.
 
     The first sample is the current state (t = 0). ``before_chunk(i, data)``,
-    if given, is called before the steps leading to sample i (the shake tests
-    set the base acceleration there).
+    if given, is called at sample i, before the steps leaving it (the shake
+    tests set the base acceleration there). The run ends one step past its
+    last sample (that step's forward pass gives the last sample's sensors).
     """
     if not duration_s > 0:
         raise CraneError(f"duration must be positive, got {duration_s}")
@@ -134,18 +142,19 @@ def run(
     n = int(round(duration_s * sample_rate_hz)) + 1
     sensors = np.empty((n, model.nsensordata))
     qpos = np.empty((n, model.nq))
-    sensors[0] = data.sensordata
-    qpos[0] = data.qpos
     start = time.perf_counter()
-    for i in range(1, n):
+    for i in range(n):
         if before_chunk is not None:
             before_chunk(i, data)
-        mujoco.mj_step(model, data, chunk)
+        qpos[i] = data.qpos
+        mujoco.mj_step(model, data)
         _check(data)
         sensors[i] = data.sensordata
-        qpos[i] = data.qpos
+        if chunk > 1 and i < n - 1:
+            mujoco.mj_step(model, data, chunk - 1)
+            _check(data)
     wall = time.perf_counter() - start
-    return _channels(rig, np.arange(n) / sample_rate_hz, sensors, qpos, wall, (n - 1) * chunk)
+    return _channels(rig, np.arange(n) / sample_rate_hz, sensors, qpos, wall, (n - 1) * chunk + 1)
 
 
 def _sensor(model: mujoco.MjModel, sensors: np.ndarray, name: str) -> np.ndarray:

@@ -2,7 +2,7 @@
      Regenerate with: python -m crane_mj.mjcf -->
 <mujoco model="crane_rig">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.0005" gravity="0 0 -9.81" integrator="discrete"
+  <option timestep="0.0002" gravity="0 0 -9.81" integrator="discrete"
           cone="pyramidal">
     <flag autoreset="disable"/>
   </option>
@@ -159,7 +159,7 @@
   </worldbody>
   <contact>
     <pair name="trolley_contact" geom1="wheel" geom2="seg_10" condim="1"
-          solref="-88935564.5871 0"
+          solref="-89336581.7684 0"
           solimp="0.001 0.001 0.001 0.5 2"/>
   </contact>
   <equality>
@@ -183,7 +183,7 @@
   </tendon>
   <actuator>
     <general name="cord_law" tendon="cord" gaintype="fixed" gainprm="0" biastype="user"
-             biasprm="0.3 1 340 2500 20 0.082 870"/>
+             biasprm="0.3 1 340 2500 20 0.082 870 680"/>
   </actuator>
   <sensor>
     <accelerometer name="trolley_acc" site="trolley_acc"/>

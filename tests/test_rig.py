@@ -110,7 +110,9 @@ def test_divergence_names_the_time() -> None:
     r.release()
     mujoco.mj_step(r.model, r.data, 100)
     r.data.qvel[:] = 1e12
-    with pytest.raises(SimulationDivergedError, match=r"diverged at t = 0\.05"):
+    # detected after the first step of the run: 101 steps from the release
+    at = 101 * r.model.opt.timestep
+    with pytest.raises(SimulationDivergedError, match=rf"diverged at t = {at:.6f} s"):
         simulate.run(r, 0.1)
 
 

@@ -16,10 +16,11 @@ from rerun.chunk import RrdReader
 
 from crane_mj import cli, reference, shake, spectra
 from crane_mj import groundmotion as gm
+from crane_mj import params as P
 from crane_mj.rig import make_rig
 
 G = 9.81
-H = 5.0e-4  # the rig's timestep [s]
+H = P.TIMESTEP_S  # the rig's timestep [s]
 
 
 # --- a single oscillator on the moving base ---------------------------------------------
@@ -42,20 +43,20 @@ def _shake_oscillator(
     model: mujoco.MjModel, acc_z: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Shake the oscillator from its static rest with the rig's callback, one step
-    per sample as for the rig. Returns qpos after each step [m] and the sensor
-    rows (accelerometer xyz, position, velocity of the state the step started from)."""
+    per sample as for the rig (the sampling of :func:`crane_mj.simulate.run`).
+    Returns qpos at each sample [m] and the sensor rows of the same states
+    (accelerometer xyz, position, velocity; acceleration of the step leaving it)."""
     u_static = -G * model.body_mass[1] / model.jnt_stiffness[0]
     data = mujoco.MjData(model)
     data.qpos[0] = u_static
-    mujoco.mj_forward(model, data)
     before_chunk = shake.base_excitation(model, G, np.zeros_like(acc_z), acc_z)
     q = np.empty(acc_z.size)
     sensors = np.empty((acc_z.size, 5))
-    q[0], sensors[0] = u_static, data.sensordata
-    for i in range(1, acc_z.size):
+    for i in range(acc_z.size):
         before_chunk(i, data)
+        q[i] = data.qpos[0]
         mujoco.mj_step(model, data)
-        q[i], sensors[i] = data.qpos[0], data.sensordata
+        sensors[i] = data.sensordata
     return q - u_static, sensors
 
 
@@ -89,23 +90,24 @@ def test_oscillator_on_base_matches_exact(sdof_input: np.ndarray, freq_hz: float
 
 def test_discrete_integrator_is_backward_euler(sdof_input: np.ndarray) -> None:
     """Under the rig's ``discrete`` integrator the shaken oscillator follows backward
-    Euler of m u'' + c u' + k u = -m a_g to rounding, with a_g(t_{i-1}) over the
-    step to t_i; and the zeroed accelerometer is the trajectory's second difference
+    Euler of m u'' + c u' + k u = -m a_g to rounding, with a_g(t_i) over the
+    step from t_i; and the zeroed accelerometer is the trajectory's second difference
     plus a_g: the gravity shift is exact, the integrator's damping is its own."""
     model = _oscillator(2.0, 0.035, 1.3, "discrete")
     u, sensors = _shake_oscillator(model, sdof_input)
     k, c, m = model.jnt_stiffness[0], model.dof_damping[0], model.body_mass[1]
     x, v = 0.0, 0.0
     expected = np.zeros_like(u)
-    for i in range(1, u.size):
-        v = (m * v - H * (k * x + m * sdof_input[i - 1])) / (m + H * c + H * H * k)
+    for i in range(u.size - 1):
+        v = (m * v - H * (k * x + m * sdof_input[i])) / (m + H * c + H * H * k)
         x += H * v
-        expected[i] = x
+        expected[i + 1] = x
     scale = np.max(np.abs(u))
     assert np.max(np.abs(u - expected)) < 1e-12 * scale
     second_difference = (u[2:] - 2 * u[1:-1] + u[:-2]) / H**2
-    # sensor row i describes the state at step i - 1, under a_g(t_{i-1})
-    zeroed = sensors[2:, 2] - G
+    # sensor row i: the mean acceleration of the step leaving t_i, under a_g(t_i),
+    # i.e. (u[i+1] - 2 u[i] + u[i-1]) / h^2 + a_g(t_i)
+    zeroed = sensors[1:-1, 2] - G
     assert np.max(np.abs(zeroed - second_difference - sdof_input[1:-1])) < 1e-8 * np.max(
         np.abs(zeroed))
 
@@ -128,8 +130,11 @@ def _sine_base(freq_hz: float, amplitude_m_s2: float, duration_s: float,
 @pytest.mark.parametrize("variant", ["nonlinear", "linear"])
 def test_zero_input_stays_at_rest(variant: str) -> None:
     """2 s without ground motion from the hanging equilibrium: every displacement
-    within 10 um of its start, accelerations under 0.05 m/s^2 (measured: 3 um,
-    0.018 m/s^2, the keyframe's settling), no uplift, no slack, gravity restored."""
+    within 10 um of its start, the accelerometer channels (the 50 Hz sensor
+    model) under 0.01 m/s^2 (measured: 3 um; the keyframe settles by micrometres
+    in the supports' equality constraints, a ringing of 0.05 m/s^2 raw over the
+    first milliseconds, 0.003 m/s^2 after the filter), no uplift, no
+    slack, gravity and timestep restored."""
     rig = make_rig(variant=variant)
     nominal = rig.model.opt.gravity.copy()
     zero = gm.GroundMotion("zero", H, np.zeros(2), "zero")
@@ -137,8 +142,8 @@ def test_zero_input_stays_at_rest(variant: str) -> None:
     run = result.run
     for channel in (run.bridge, run.trolley, run.weight, run.weight_x):
         assert np.max(np.abs(channel - channel[0])) < 10e-6
-    assert np.max(np.abs(run.trolley_acc)) < 0.05 and np.max(np.abs(run.weight_acc)) < 0.05
     doc = shake.summary(rig, result)
+    assert doc["peak_trolley_acc_m_s2"] < 0.01 and doc["peak_weight_acc_m_s2"] < 0.01
     assert doc["uplift_count"] == 0 and doc["slack_count"] == 0
     assert np.array_equal(rig.model.opt.gravity, nominal)
     assert rig.model.opt.timestep == H
@@ -151,18 +156,18 @@ def test_rig_accelerations_are_absolute() -> None:
     result = shake.shake(rig, _sine_base(3.0, 0.5, 1.5))
     run, ground = result.run, result.ground_z_m_s2
     for acc, disp in ((run.trolley_acc, run.trolley), (run.weight_acc, run.weight)):
+        # sample i: the mean acceleration of the step leaving t_i
         relative = (disp[2:] - 2 * disp[1:-1] + disp[:-2]) / H**2
-        # sample 1 repeats sample 0's state, so start at 2
-        err = acc[2:-1] - relative[1:] - ground[2:-1]
+        err = acc[1:-1] - relative - ground[1:-1]
         assert np.max(np.abs(err)) < 1e-5 * np.max(np.abs(acc))
         # and the ground term is no rounding detail: without it the channel is far off
-        assert np.max(np.abs(acc[2:-1] - relative[1:])) > 0.5 * np.max(np.abs(ground))
+        assert np.max(np.abs(acc[1:-1] - relative)) > 0.5 * np.max(np.abs(ground))
 
 
 def _amplitude(run, freq_hz: float, window_s: float = 3.0) -> float:
     """Midspan amplitude [m] of the steady state: least-squares sine fit over the
     last ``window_s`` of the displacement from the hanging equilibrium."""
-    t = run.time - run.timestep_s  # the sensors' one-step lag
+    t = run.time
     y = run.bridge - run.bridge[0]
     win = t >= t[-1] - window_s
     w = 2 * math.pi * freq_hz
@@ -171,57 +176,47 @@ def _amplitude(run, freq_hz: float, window_s: float = 3.0) -> float:
     return math.hypot(coef[0], coef[1])
 
 
-def _lumped_frf(freq_hz: float, dt_s: float | None = None) -> float:
+def _lumped_frf(freq_hz: float) -> float:
     """|X1| per unit ground acceleration [m per m/s^2] of the linear lumped model,
-    M u'' + C u' + K u = -M 1 a_g: continuous (dt_s None), or integrated by
-    backward Euler at step dt_s with a_g of the step's start, as MuJoCo's
-    discrete integrator does (s -> (1 - 1/z)/h, forcing delayed by 1/z)."""
+    M u'' + C u' + K u = -M 1 a_g, in the steady state."""
     mass, damping, stiffness = reference.linear_system_matrices()
     w = 2 * math.pi * freq_hz
     load = -mass @ np.ones(3)
-    if dt_s is None:
-        return abs(np.linalg.solve(stiffness - w * w * mass + 1j * w * damping, load)[0])
-    z = np.exp(1j * w * dt_s)
-    s = (1 - 1 / z) / dt_s
-    return abs(np.linalg.solve(stiffness + s * damping + s * s * mass, load / z)[0])
+    return abs(np.linalg.solve(stiffness - w * w * mass + 1j * w * damping, load)[0])
 
 
 F1 = float(reference.natural_frequencies_hz()[0])
 AMPLITUDE = 0.1  # m/s^2, about 0.01 g: a few mm of midspan motion at resonance
 
 
+def _resonance_ratio(ratio: float, duration_s: float, dt_s: float = H) -> float:
+    """Steady midspan amplitude of the linear rig under a small vertical sine at
+    ``ratio`` x f1, over the continuous lumped model's frequency response."""
+    f = ratio * F1
+    rig = make_rig(variant="linear")
+    amp = _amplitude(shake.shake(rig, _sine_base(f, AMPLITUDE, duration_s, dt_s)).run, f)
+    assert rig.model.opt.timestep == H  # restored after a shake at another step
+    return amp / (AMPLITUDE * _lumped_frf(f))
+
+
 @pytest.mark.parametrize("ratio,duration_s", [(0.5, 14.0), (1.0, 20.0), (1.5, 14.0)])
 def test_linear_rig_frequency_response(ratio: float, duration_s: float) -> None:
     """Linear variant, small vertical sine below, at and above the first mode
-    (1.96 Hz) against the lumped three-mass model's steady-state response.
-
-    Measured ratios replica / continuous model: 1.002, 0.917, 0.991; replica /
-    backward-Euler model at the same step: 1.002, 0.997, 0.988. Off resonance the
-    replica matches the continuous model within 3 %. At resonance it is 8 % low:
-    the discrete integrator's numerical damping (about omega h / 2 = 0.003 on
-    top of the mode's 0.035), not the replica; the same model integrated the
-    same way agrees within 0.3 %, and the next test refines the step."""
-    f = ratio * F1
-    rig = make_rig(variant="linear")
-    amp = _amplitude(shake.shake(rig, _sine_base(f, AMPLITUDE, duration_s)).run, f)
-    assert amp / (AMPLITUDE * _lumped_frf(f, H)) == pytest.approx(1.0, abs=0.015)
-    continuous = amp / (AMPLITUDE * _lumped_frf(f))
-    if ratio == 1.0:
-        assert continuous == pytest.approx(0.917, abs=0.01)
-    else:
-        assert continuous == pytest.approx(1.0, abs=0.03)
+    (1.96 Hz) against the continuous lumped three-mass model's steady-state
+    response: within 3 %. Measured at the rig's 0.2 ms step: 1.002, 0.980, 0.987
+    (at 0.5 ms, before the cord left the implicit metric: 0.917 at f1)."""
+    assert _resonance_ratio(ratio, duration_s) == pytest.approx(1.0, abs=0.03)
 
 
 def test_linear_rig_resonance_converges_with_step() -> None:
-    """At the first mode with a 0.1 ms step the replica is within 3 % of the
-    continuous lumped model (measured 0.980) and within 1 % of that step's
-    backward-Euler model (0.997)."""
-    dt = 1.0e-4
-    rig = make_rig(variant="linear")
-    amp = _amplitude(shake.shake(rig, _sine_base(F1, AMPLITUDE, 20.0, dt)).run, F1)
-    assert amp / (AMPLITUDE * _lumped_frf(F1)) == pytest.approx(1.0, abs=0.03)
-    assert amp / (AMPLITUDE * _lumped_frf(F1, dt)) == pytest.approx(1.0, abs=0.01)
-    assert rig.model.opt.timestep == H
+    """At the first mode the replica's deficit is partly backward Euler's damping
+    on the bridge's hinge springs (first order in h) and partly the distributed
+    bridge (1.3 % at 1.5 f1, independent of h). Measured: 0.980 at 0.2 ms, 0.988
+    at 0.1 ms: halving the step recovers 0.008 (tolerance 0.003)."""
+    coarse = _resonance_ratio(1.0, 20.0)
+    fine = _resonance_ratio(1.0, 20.0, H / 2)
+    assert fine - coarse == pytest.approx(0.008, abs=0.003)
+    assert fine == pytest.approx(1.0, abs=0.015)
 
 
 @pytest.fixture(scope="module")
