@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crane_mj import argtypes, mjcf, outputs, variants
+from crane_mj import argtypes, metrics, mjcf, outputs, variants
 from crane_mj import params as P
 from crane_mj.errors import CraneError
 
@@ -35,7 +35,7 @@ def _add_drop(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
     p.add_argument("--duration", type=argtypes.positive, default=3.0, help="simulated seconds")
     p.add_argument("--rate", type=argtypes.positive, default=P.SAMPLE_RATE_HZ,
-                   help="sample rate, Hz")
+                   help="sample rate of the outputs, Hz (the criteria use every step)")
     p.add_argument("--rrd", type=Path, default=None,
                    help=f"recording file (default {DEFAULT_DROP_RRD})")
     p.add_argument("--csv", type=Path, default=None, help="write the channels as CSV")
@@ -54,8 +54,12 @@ def _drop(args: argparse.Namespace) -> None:
     for path, what in ((rrd, "recording"), (args.csv, "CSV"), (args.json, "JSON")):
         outputs.check_writable(path, what)
     the_rig = rig.make_rig(args.model, args.variant)
-    simulate.steps_per_sample(the_rig.model.opt.timestep, args.rate)
-    run = simulate.drop(the_rig, args.duration, args.rate)
+    step_rate = 1.0 / the_rig.model.opt.timestep
+    every = simulate.steps_per_sample(the_rig.model.opt.timestep, args.rate)
+    full = simulate.drop(the_rig, args.duration, step_rate)
+    criteria = metrics.criteria(full.time, full.bridge, full.trolley_acc, full.weight_acc,
+                                full.bounce > 0)
+    run = full.every(every)
     columns = run.columns()
     summary = {
         "variant": args.variant,
@@ -66,9 +70,10 @@ def _drop(args: argparse.Namespace) -> None:
         "channels": list(columns),
         "peaks": {n: float(np.max(np.abs(v))) for n, v in columns.items() if n != "time_s"},
     }
-    off = run.bounce > 0
-    summary["bounce_s"] = float(off.sum() / args.rate)
-    summary["first_liftoff_s"] = float(run.time[np.argmax(off)]) if off.any() else float("nan")
+    off = full.bounce > 0
+    summary["bounce_s"] = float(off.sum() / step_rate)
+    summary["first_liftoff_s"] = float(full.time[np.argmax(off)]) if off.any() else float("nan")
+    summary["metrics"] = criteria
     recording.record(the_rig, run, rrd, spawn=args.spawn)
     if args.csv:
         outputs.write_csv(args.csv, columns)
@@ -91,6 +96,12 @@ def _print_drop(summary: dict, rrd: Path) -> None:
           f"contact {peaks['contact_force_n']:.1f} N")
     print(f"  bounce: trolley off the bridge for {s['bounce_s']:.3f} s in all; first lift-off "
           f"at {s['first_liftoff_s']:.3f} s")
+    m = s["metrics"]
+    print(f"  criteria: bridge first wave {m['bridge_displacement_amplitude_mm']:.1f} mm, "
+          f"trolley acc {m['trolley_acceleration_amplitude_m_s2']:.2f} m/s2, weight acc "
+          f"{m['weight_acceleration_amplitude_m_s2']:.2f} m/s2, bounce "
+          f"{m['bounce_duration_s']:.4f} s (experiment "
+          + ", ".join(f"{v:g}" for v in P.PUBLISHED_EXPERIMENT.values()) + ")")
     print(f"  recording: {rrd}")
 
 
@@ -111,9 +122,9 @@ def _params(args: argparse.Namespace) -> None:
 
 
 def _commands() -> list:
-    from crane_mj import shake
+    from crane_mj import campaign, shake, table
 
-    return [_add_drop, _add_params, shake.add_parser]
+    return [_add_drop, _add_params, shake.add_parser, table.add_parser, campaign.add_parser]
 
 
 def main(argv: list[str] | None = None) -> int:

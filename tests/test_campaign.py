@@ -1,0 +1,246 @@
+"""``crane-mj campaign``: small campaigns of short synthetic motions (2 s), their
+rows against the shake's own functions, determinism across worker counts and a
+Dask cluster, resume after a kill, and one-line errors for bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from crane_mj import campaign as C
+from crane_mj import cli, shake, spectra
+
+DURATION = "2"
+STRIPES = ["--suite", "synthetic:2", "--im", "pga", "--limit-state", "strain:800",
+           "--method", "stripes", "--levels", "0.3", "0.6", "0.9", "--duration", DURATION]
+IDA = ["--suite", "synthetic:2", "--im", "sa-t1", "--limit-state", "strain:800",
+       "--im-start", "0.2", "--im-step", "0.2", "--im-growth", "0.1", "--resolution", "0.05",
+       "--duration", DURATION]
+
+
+def _run(args: list[str], out: Path, *extra: str) -> int:
+    return cli.main(["campaign", *args, "--out", str(out), *extra])
+
+
+def _physics(path: Path) -> list[list[str]]:
+    """A results CSV's cells, every column but wall_time_s (the one not set by the inputs)."""
+    rows = list(csv.reader(path.read_text().splitlines()))
+    drop = rows[0].index("wall_time_s")
+    return [r[:drop] + r[drop + 1:] for r in rows]
+
+
+def _journal_keys(out: Path) -> list[tuple[str, str]]:
+    with open(out / C.JOURNAL) as handle:
+        return [C.run_key(r["record_key"], float(r["im_g"])) for r in csv.DictReader(handle)]
+
+
+@pytest.fixture(scope="module")
+def stripes_two_workers(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("stripes2")
+    assert _run(STRIPES, out, "--workers", "2") == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def ida_reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("ida")
+    assert _run(IDA, out, "--workers", "2") == 0
+    return out
+
+
+def test_stripes_rows_fit_and_outputs(stripes_two_workers: Path) -> None:
+    out = stripes_two_workers
+    with open(out / C.RESULTS) as handle:
+        rows = list(csv.DictReader(handle))
+    assert tuple(rows[0]) == C.COLUMNS and len(rows) == 2 * 3
+    assert [(r["record_key"], float(r["im_g"])) for r in rows] == [
+        (f"synthetic:{s}", x) for s in (0, 1) for x in (0.3, 0.6, 0.9)]
+    for r in rows:
+        assert float(r["im_applied_g"]) == pytest.approx(float(r["im_g"]), rel=1e-12)
+        assert int(r["exceeded"]) == (float(r["peak_strain_ue"]) >= 800.0)
+    doc = json.loads((out / C.FRAGILITY_JSON).read_text())
+    counts = [s["exceeded"] for s in doc["stripes"]]
+    assert counts == [sum(int(r["exceeded"]) for r in rows if float(r["im_g"]) == x)
+                      for x in (0.3, 0.6, 0.9)]
+    assert (out / C.FRAGILITY_PNG).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads((out / C.MANIFEST).read_text())["levels_g"] == [0.3, 0.6, 0.9]
+
+
+def test_a_row_is_the_shake_of_that_record_at_that_intensity(stripes_two_workers: Path) -> None:
+    """One row against crane-mj shake's public functions, called here directly."""
+    with open(stripes_two_workers / C.RESULTS) as handle:
+        row = next(r for r in csv.DictReader(handle) if r["record_key"] == "synthetic:1"
+                   and float(r["im_g"]) == 0.6)
+    rig = shake.make_rig(variant="nonlinear")
+    dt = float(rig.model.opt.timestep)
+    loaded = shake.load_motion(shake.Source(synthetic=1), dt, float(DURATION))
+    base = shake.base_motion(loaded.motion, "vertical", loaded.duration_s, dt, 0.6,
+                             loaded.vertical_ratio, loaded.baseline)
+    doc = shake.summary(rig, shake.shake(rig, base))
+    for key in C.PEAK_KEYS:
+        expected = doc[key]
+        assert (row[key] == "" if expected is None else float(row[key]) == expected), key
+    psa = spectra.response_spectrum(base.vertical_m_s2, dt, np.array([C.first_period_s()]), 0.05)
+    assert C.intensity_g(base, "sa-t1") == pytest.approx(psa[0] / 9.80665, rel=1e-12)
+
+
+def test_same_results_with_one_worker(stripes_two_workers: Path, tmp_path: Path) -> None:
+    assert _run(STRIPES, tmp_path, "--workers", "1") == 0
+    assert _physics(tmp_path / C.RESULTS) == _physics(stripes_two_workers / C.RESULTS)
+    assert (tmp_path / C.FRAGILITY_JSON).read_bytes() == \
+        (stripes_two_workers / C.FRAGILITY_JSON).read_bytes()
+
+
+def test_ida_capacities_are_bracketed_to_the_resolution(ida_reference: Path) -> None:
+    doc = json.loads((ida_reference / C.FRAGILITY_JSON).read_text())
+    with open(ida_reference / C.RESULTS) as handle:
+        rows = list(csv.DictReader(handle))
+    assert doc["fit"]["n"] == 2 and len(doc["records"]) == 2
+    for rec in doc["records"]:
+        mine = {float(r["im_g"]): int(r["exceeded"]) for r in rows
+                if r["record_key"] == rec["record_key"]}
+        cap = rec["capacity_g"]
+        assert mine[cap] == 1 and rec["runs"] == len(mine)
+        below = [x for x, e in mine.items() if not e and x < cap]
+        assert below and cap - max(below) <= 0.05  # the last survivor within the resolution
+        assert all(e for x, e in mine.items() if x > cap)
+    caps = np.log([r["capacity_g"] for r in doc["records"]])
+    assert doc["fit"]["theta_g"] == pytest.approx(np.exp(caps.mean()), rel=1e-12)
+    assert doc["fit"]["beta"] == pytest.approx(caps.std(ddof=0), rel=1e-12)
+
+
+def test_resume_after_a_kill(ida_reference: Path, tmp_path: Path) -> None:
+    """Kill a campaign (and its workers) mid-way, rerun it: no lost or duplicate runs,
+    the same final table as the uninterrupted campaign."""
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "crane_mj.cli", "campaign", *IDA, "--workers", "1",
+           "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    journal = out / C.JOURNAL
+    deadline = time.monotonic() + 60
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if journal.exists() and journal.read_text().count("\n") >= 1 + 3:
+                break
+            time.sleep(0.02)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    done_before = len(_journal_keys(out))
+    total = len(_journal_keys(ida_reference))
+    assert 3 <= done_before < total and not (out / C.FRAGILITY_JSON).exists()
+    assert _run(IDA, out, "--workers", "2") == 0
+    keys = _journal_keys(out)
+    assert len(keys) == len(set(keys)) == total
+    assert _physics(out / C.RESULTS) == _physics(ida_reference / C.RESULTS)
+    assert (out / C.FRAGILITY_JSON).read_bytes() == \
+        (ida_reference / C.FRAGILITY_JSON).read_bytes()
+
+
+def test_rerun_of_a_finished_campaign_runs_nothing_and_drops_a_torn_line(
+    ida_reference: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "copy"
+    out.mkdir()
+    for name in (C.MANIFEST, C.JOURNAL):
+        (out / name).write_bytes((ida_reference / name).read_bytes())
+    with open(out / C.JOURNAL, "a") as handle:
+        handle.write("synthetic:0,kanai-tajimi seed 0,0.9")  # a write cut by a kill
+    assert _run(IDA, out, "--workers", "1") == 0
+    assert (out / C.JOURNAL).read_bytes() == (ida_reference / C.JOURNAL).read_bytes()
+    assert _physics(out / C.RESULTS) == _physics(ida_reference / C.RESULTS)
+    assert "theta" in capsys.readouterr().out
+
+
+def test_progress_bar_on_stderr(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert _run(["--suite", "synthetic:1", "--im", "pga", "--limit-state", "slack", "--method",
+                 "stripes", "--levels", "0.2", "3", "--duration", "1"], tmp_path,
+                "--workers", "1") == 0
+    captured = capsys.readouterr()
+    assert "2/2 runs" in captured.err and "ETA" in captured.err
+    assert "kanai-tajimi seed 0" in captured.err
+
+
+def test_dask_local_cluster_gives_the_same_results(stripes_two_workers: Path,
+                                                   tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        assert _run(STRIPES, tmp_path, "--scheduler", cluster.scheduler_address) == 0
+    assert _physics(tmp_path / C.RESULTS) == _physics(stripes_two_workers / C.RESULTS)
+    assert (tmp_path / C.FRAGILITY_JSON).read_bytes() == \
+        (stripes_two_workers / C.FRAGILITY_JSON).read_bytes()
+
+
+# --- bad input ----------------------------------------------------------------------------
+
+
+def _one_line_error(capsys: pytest.CaptureFixture[str], args: list[str]) -> str:
+    try:
+        code = cli.main(["campaign", *args])
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("crane-mj: error: "), err
+    return lines[0]
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (("--suite", "peer-nga"), "unknown suite"),
+    (("--suite", "synthetic:0"), "unknown suite"),
+    (("--im", "pgv"), "unknown intensity measure"),
+    (("--limit-state", "collapse"), "unknown limit state"),
+    (("--limit-state", "strain:-5"), "unknown limit state"),
+    (("--levels", "0.3", "0.3", "0.9"), "strictly increasing"),
+    (("--levels", "0.9", "0.3"), "strictly increasing"),
+    (("--method", "cloud"), "unknown method"),
+    (("--scheduler", "localhost"), "bad scheduler address"),
+])
+def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                   change: tuple[str, ...], message: str) -> None:
+    args = list(STRIPES)
+    i = args.index(change[0]) if change[0] in args else len(args)
+    if change[0] == "--levels":
+        args = args[:i] + list(change) + args[i + 4:]
+    elif i < len(args):
+        args[i + 1] = change[1]
+    else:
+        args += list(change)
+    assert message in _one_line_error(capsys, [*args, "--out", str(tmp_path / "x")])
+    assert not (tmp_path / "x").exists()
+
+
+def test_unreachable_scheduler(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("distributed")
+    line = _one_line_error(capsys, [*STRIPES, "--scheduler", "tcp://127.0.0.1:9",
+                                    "--out", str(tmp_path)])
+    assert "cannot reach Dask scheduler" in line
+    assert not (tmp_path / C.JOURNAL).exists()
+
+
+def test_foreign_out_dir_is_refused_untouched(stripes_two_workers: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    before = {p.name: p.read_bytes() for p in stripes_two_workers.iterdir()}
+    other = [*STRIPES[:-2], "--duration", "1.5"]
+    line = _one_line_error(capsys, [*other, "--out", str(stripes_two_workers)])
+    assert "different campaign" in line and "duration_s" in line
+    assert {p.name: p.read_bytes() for p in stripes_two_workers.iterdir()} == before
+
+
+def test_campaign_files_without_manifest_are_refused(tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / C.JOURNAL).write_text("somebody's results\n")
+    assert "no manifest" in _one_line_error(capsys, [*STRIPES, "--out", str(tmp_path)])
+    assert (tmp_path / C.JOURNAL).read_text() == "somebody's results\n"
