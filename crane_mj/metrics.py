@@ -224,13 +224,10 @@ def criteria(
     _time_step(t)
     trolley = _channel("trolley_acc_m_s2", trolley_acc_m_s2, t.size)
     weight = _channel("weight_acc_m_s2", weight_acc_m_s2, t.size)
-    return {
-        "bridge_displacement_amplitude_mm": bridge_first_wave_amplitude_mm(t, bridge_m),
-        "trolley_acceleration_amplitude_m_s2": amplitude_after_first_half_wave(
-            accelerometer(t, trolley)
-        ),
-        "weight_acceleration_amplitude_m_s2": amplitude_after_first_half_wave(
-            accelerometer(t, weight)
-        ),
-        "bounce_duration_s": bounce_duration_s(t, bounce),
-    }
+    values = (
+        bridge_first_wave_amplitude_mm(t, bridge_m),
+        amplitude_after_first_half_wave(accelerometer(t, trolley)),
+        amplitude_after_first_half_wave(accelerometer(t, weight)),
+        bounce_duration_s(t, bounce),
+    )
+    return dict(zip(P.CRITERIA, values, strict=True))

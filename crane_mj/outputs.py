@@ -63,3 +63,20 @@ def write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
 def write_json(path: Path, payload: dict[str, Any]) -> None:
     """A JSON document, indented."""
     write_atomic(path, lambda handle: json.dump(payload, handle, indent=2))
+
+
+def figure_format(path: Path) -> str:
+    """matplotlib's format for a figure file's suffix (png if none); a one-line
+    CraneError for a suffix matplotlib cannot write."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    if fmt not in FigureCanvasBase.get_supported_filetypes():
+        raise CraneError(f"{path}: unknown plot format {fmt!r}; use .png, .pdf or .svg")
+    return fmt
+
+
+def save_figure(fig: Any, path: Path) -> None:
+    """Write a matplotlib figure atomically, in the format of the file's suffix."""
+    fmt = figure_format(path)
+    write_atomic(path, lambda handle: fig.savefig(handle, format=fmt), mode="wb")

@@ -49,6 +49,22 @@ HELD_CORD_ELONGATION_LAW_M = 0.1423
 HELD_CORD_ELONGATION_LINEAR_M = 0.1189
 """Cord elongation of the held state, models with the linear cord [m]."""
 
+CRITERIA: tuple[str, ...] = (
+    "bridge_displacement_amplitude_mm",
+    "trolley_acceleration_amplitude_m_s2",
+    "weight_acceleration_amplitude_m_s2",
+    "bounce_duration_s",
+)
+"""Names of the paper's four comparison criteria (:mod:`crane_mj.metrics`), in
+the units their names say."""
+PUBLISHED_EXPERIMENT: dict[str, float] = dict(zip(CRITERIA, (86.3, 17.8, 18.8, 0.060), strict=True))
+"""The paper's Table: the rig's measured criteria. Used to fit nothing: every
+model's value is compared with them (``crane-mj table``)."""
+PUBLISHED_NONLINEAR_MODEL: dict[str, float] = dict(
+    zip(CRITERIA, (86.4, 22.2, 18.9, 0.065), strict=True)
+)
+"""The paper's Table: its own model 4 ("nonlinear"), with its unpublished c1, m1."""
+
 # --- chosen ----------------------------------------------------------------
 GRAVITY_M_S2 = 9.81
 """Gravitational acceleration [m/s^2] (MuJoCo's default value)."""

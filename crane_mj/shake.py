@@ -61,7 +61,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -598,17 +598,6 @@ def summary(rig: Rig, result: ShakeResult) -> dict[str, Any]:
 # --- outputs -------------------------------------------------------------------
 
 
-def _every(run: simulate.Run, k: int) -> simulate.Run:
-    """``run`` with every k-th sample (from the first) of each channel."""
-    n = run.time.size
-    sliced = {
-        f.name: getattr(run, f.name)[::k]
-        for f in fields(run)
-        if isinstance(getattr(run, f.name), np.ndarray) and getattr(run, f.name).shape[0] == n
-    }
-    return replace(run, **sliced, extra={key: v[::k] for key, v in run.extra.items()})
-
-
 def record(rig: Rig, result: ShakeResult, path: Path) -> None:
     """Write the rerun recording: the rig's channels, a ``ground`` panel with
     the ground acceleration [m/s^2], and the 3D rig riding on the moving base.
@@ -623,7 +612,7 @@ def record(rig: Rig, result: ShakeResult, path: Path) -> None:
     ground = {"ground_acc_z_m_s2": result.ground_z_m_s2[::k]}
     if result.base.horizontal_pga_g is not None:
         ground["ground_acc_x_m_s2"] = result.ground_x_m_s2[::k]
-    run = _every(replace(result.run, variant=f"shake-{result.run.variant}"), k)
+    run = replace(result.run, variant=f"shake-{result.run.variant}").every(k)
     recording.record(
         rig, run, path, extra={"ground": ground},
         base_offset_m=result.base_displacement_m[::k],
@@ -690,19 +679,8 @@ def plot(result: ShakeResult, path: Path) -> None:
     ax_acc.set(xlabel="time [s]", ylabel="absolute acceleration [m/s^2]",
                title=f"variant {run.variant}; red: trolley off the bridge")
     ax_acc.legend(loc="upper right")
-    outputs.write_atomic(path, lambda handle: fig.savefig(handle, format=_plot_format(path)),
-                         mode="wb")
+    outputs.save_figure(fig, path)
     plt.close(fig)
-
-
-def _plot_format(path: Path) -> str:
-    """matplotlib's format for the plot file's suffix (png if none)."""
-    from matplotlib.backend_bases import FigureCanvasBase
-
-    fmt = path.suffix.lstrip(".").lower() or "png"
-    if fmt not in FigureCanvasBase.get_supported_filetypes():
-        raise CraneError(f"{path}: unknown plot format {fmt!r}; use .png, .pdf or .svg")
-    return fmt
 
 
 # --- command line ----------------------------------------------------------------
@@ -748,7 +726,7 @@ def _cli(args: argparse.Namespace) -> None:
     for path, what in ((args.rrd, "recording"), (args.json, "JSON"), (args.plot, "plot")):
         outputs.check_writable(path, what)
     if args.plot is not None:
-        _plot_format(args.plot)
+        outputs.figure_format(args.plot)
     the_rig = make_rig(variant=args.variant)
     dt = float(the_rig.model.opt.timestep)
     source = Source(args.record, args.fema, args.synthetic, args.sine)

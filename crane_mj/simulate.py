@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 
 import mujoco
 import numpy as np
@@ -83,6 +83,16 @@ class Run:
     steps: int
     timestep_s: float
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def every(self, k: int) -> Run:
+        """This run with every k-th sample (from the first) of each channel."""
+        n = self.time.size
+        sliced = {
+            f.name: getattr(self, f.name)[::k]
+            for f in fields(self)
+            if isinstance(getattr(self, f.name), np.ndarray) and getattr(self, f.name).shape[0] == n
+        }
+        return replace(self, **sliced, extra={key: v[::k] for key, v in self.extra.items()})
 
     def columns(self) -> dict[str, np.ndarray]:
         """The channels under their CSV names, in the CSV units."""

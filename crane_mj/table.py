@@ -1,0 +1,273 @@
+"""The paper's Table from this project's own runs, and the solvers' cross-validation.
+
+Gavrilov (2016) compares four models with the experiment by four criteria
+(``shared/spec/rig.md``). ``crane-mj table`` produces that table twice, from
+the MuJoCo replica (:func:`crane_mj.simulate.drop`) and from the reference
+solver of the paper's three-mass equations (:func:`crane_mj.reference.simulate`),
+each variant from its own held state, every criterion by the one algorithm of
+:mod:`crane_mj.metrics` on a :data:`DURATION_S` record sampled at
+``params.SAMPLE_RATE_HZ``. Nothing is fitted to the table: c1 (EI) and m1 come
+from the held state's statics and beam theory (``docs/identification.md``), so
+every number in it is a prediction; the published values
+(``params.PUBLISHED_EXPERIMENT``, ``params.PUBLISHED_NONLINEAR_MODEL``) are
+only compared with.
+
+Cross-validation (replica against reference, per variant): each criterion's
+relative difference, and the RMS difference of the midspan displacement over
+the first :data:`CROSS_CHECK_S` second, as a fraction of the reference's range
+over that second.
+
+The runs are independent jobs, spread over worker processes (MuJoCo's Python
+callback is global per process); the results do not depend on their number.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from crane_mj import argtypes, metrics, outputs, variants
+from crane_mj import params as P
+
+DURATION_S = 3.0
+"""Record length after the release [s]: the criteria are taken over it."""
+CROSS_CHECK_S = 1.0
+"""Window of the midspan-history comparison, from the release [s]."""
+SOURCES: tuple[str, ...] = ("replica", "reference")
+LABELS = {
+    "bridge_displacement_amplitude_mm": "bridge first wave [mm]",
+    "trolley_acceleration_amplitude_m_s2": "trolley acc. amplitude [m/s2]",
+    "weight_acceleration_amplitude_m_s2": "weight acc. amplitude [m/s2]",
+    "bounce_duration_s": "bounce duration [s]",
+}
+PAPER_MODEL = {"nonlinear": P.PUBLISHED_NONLINEAR_MODEL}
+"""The paper's own model values, by variant (the spec gives model 4's only)."""
+
+
+@dataclass(frozen=True)
+class Record:
+    """One solver's run of one variant: the channels the criteria read (SI).
+
+    ``trolley_acc_m_s2``, ``weight_acc_m_s2`` are the accelerometer channels
+    (:func:`crane_mj.metrics.accelerometer`: zeroed, 50 Hz low-pass);
+    ``bridge_m`` the midspan displacement from the unloaded bridge, up positive;
+    ``bounce`` true while the trolley is off the bridge.
+    """
+
+    source: str
+    variant: str
+    time_s: np.ndarray
+    bridge_m: np.ndarray
+    trolley_acc_m_s2: np.ndarray
+    weight_acc_m_s2: np.ndarray
+    bounce: np.ndarray
+    criteria: dict[str, float]
+    wall_time_s: float
+
+
+def _record(source: str, variant: str, t: np.ndarray, bridge: np.ndarray, trolley: np.ndarray,
+            weight: np.ndarray, bounce: np.ndarray, wall: float) -> Record:
+    crit = metrics.criteria(t, bridge, trolley, weight, bounce)
+    return Record(source, variant, t, bridge, metrics.accelerometer(t, trolley),
+                  metrics.accelerometer(t, weight), bounce, crit, wall)
+
+
+def run_job(job: tuple[str, str, float]) -> Record:
+    """Run ``(source, variant, duration_s)``: the replica's drop or the reference."""
+    source, variant, duration_s = job
+    start = time.perf_counter()
+    if source == "replica":
+        from crane_mj import rig, simulate
+
+        run = simulate.drop(rig.make_rig(variant=variant), duration_s)
+        return _record(source, variant, run.time, run.bridge, run.trolley_acc, run.weight_acc,
+                       run.bounce > 0, time.perf_counter() - start)
+    if source == "reference":
+        from crane_mj import reference
+
+        ref = reference.simulate(variant, duration_s)
+        return _record(source, variant, ref.time_s, ref.bridge_m, ref.trolley_acc_m_s2,
+                       ref.weight_acc_m_s2, ref.bounce, time.perf_counter() - start)
+    raise ValueError(f"unknown source {source!r}; allowed: {', '.join(SOURCES)}")
+
+
+def midspan_rms_fraction(replica: Record, reference: Record, window_s: float = CROSS_CHECK_S
+                         ) -> float:
+    """RMS of (replica - reference) midspan displacement over the first ``window_s``
+    [s], divided by the reference's range (max - min) over that window [-]."""
+    if not np.allclose(replica.time_s, reference.time_s, rtol=0.0, atol=1e-9):
+        raise ValueError("replica and reference are not sampled at the same times")
+    window = replica.time_s <= window_s + 1e-12
+    diff = replica.bridge_m[window] - reference.bridge_m[window]
+    span = float(np.ptp(reference.bridge_m[window]))
+    return float(np.sqrt(np.mean(diff**2))) / span
+
+
+def deviation_percent(value: float, published: float) -> float:
+    """(value / published - 1) in percent."""
+    return (value / published - 1.0) * 100.0
+
+
+@dataclass(frozen=True)
+class Table:
+    """Every variant on both solvers, with the wall time of the whole table [s]."""
+
+    records: list[Record]
+    duration_s: float
+    wall_time_s: float
+    workers: int
+
+    def get(self, source: str, variant: str) -> Record:
+        return next(r for r in self.records if r.source == source and r.variant == variant)
+
+    def cross_validation(self, variant: str) -> dict[str, float]:
+        """Replica against reference for ``variant``: each criterion's relative
+        difference (replica / reference - 1) and the midspan RMS fraction."""
+        rep, ref = self.get("replica", variant), self.get("reference", variant)
+        out = {f"{k}_relative_difference": rep.criteria[k] / ref.criteria[k] - 1.0
+               for k in P.CRITERIA}
+        out["midspan_rms_fraction_first_s"] = midspan_rms_fraction(rep, ref)
+        return out
+
+    def document(self) -> dict[str, Any]:
+        """The JSON document of ``crane-mj table``."""
+        rows = [{"source": r.source, "variant": r.variant, **r.criteria} for r in self.records]
+        deviations = [
+            {"source": r.source, "variant": r.variant,
+             **{k: deviation_percent(r.criteria[k], P.PUBLISHED_EXPERIMENT[k])
+                for k in P.CRITERIA}}
+            for r in self.records
+        ]
+        return {
+            "rows": rows,
+            "published": {"experiment": P.PUBLISHED_EXPERIMENT,
+                          "paper_model": {v: dict(c) for v, c in PAPER_MODEL.items()}},
+            "deviation_from_experiment_percent": deviations,
+            "cross_validation": [{"variant": v, **self.cross_validation(v)}
+                                 for v in variants.VARIANTS],
+            "duration_s": self.duration_s,
+            "wall_time_s": self.wall_time_s,
+            "workers": self.workers,
+        }
+
+
+def build(duration_s: float = DURATION_S, workers: int | None = None) -> Table:
+    """Run every variant on both solvers in ``workers`` processes (default: the
+    number of cores, at most the 8 jobs); the records come back in a fixed order."""
+    jobs = [(s, v, duration_s) for v in variants.VARIANTS for s in SOURCES]
+    workers = min(workers or os.cpu_count() or 1, len(jobs))
+    start = time.perf_counter()
+    if workers == 1:
+        records = [run_job(j) for j in jobs]
+    else:
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            records = list(pool.map(run_job, jobs))
+    return Table(records, duration_s, time.perf_counter() - start, workers)
+
+
+def _fmt(value: float, key: str) -> str:
+    return f"{value:.3f}" if key == "bounce_duration_s" else f"{value:.1f}"
+
+
+def format_table(table: Table) -> str:
+    """The table as text: per variant and criterion, the published values, the
+    replica's and the reference's with their deviation from the experiment, and
+    the replica-reference difference."""
+    lines = [f"The paper's Table from {table.duration_s:g} s records (deviation from the "
+             "experiment in brackets; nothing fitted to it)"]
+    head = (f"  {'criterion':31s} {'experiment':>10s} {'paper':>7s} {'replica':>17s} "
+            f"{'reference':>17s} {'rep/ref':>8s}")
+    for v in variants.VARIANTS:
+        rep, ref = table.get("replica", v), table.get("reference", v)
+        lines += ["", f"{v}", head]
+        for k in P.CRITERIA:
+            exp = P.PUBLISHED_EXPERIMENT[k]
+            paper = PAPER_MODEL.get(v, {}).get(k)
+            cells = [
+                f"{_fmt(r.criteria[k], k):>7s} ({deviation_percent(r.criteria[k], exp):+6.1f}%)"
+                for r in (rep, ref)
+            ]
+            lines.append(f"  {LABELS[k]:31s} {_fmt(exp, k):>10s} "
+                         f"{_fmt(paper, k) if paper is not None else '-':>7s} {cells[0]:>17s} "
+                         f"{cells[1]:>17s} {rep.criteria[k] / ref.criteria[k] - 1:+8.1%}")
+        frac = table.cross_validation(v)["midspan_rms_fraction_first_s"]
+        lines.append(f"  midspan history, first {CROSS_CHECK_S:g} s: RMS(replica - reference) = "
+                     f"{frac:.1%} of its range")
+    lines.append("")
+    lines.append(f"wall time {table.wall_time_s:.1f} s ({table.workers} worker processes)")
+    return "\n".join(lines)
+
+
+def plot(table: Table, path: Path) -> None:
+    """A figure in the manner of the paper's Figs. 4-6: bridge displacement,
+    trolley and weight accelerometer channels against time, one column per
+    variant, replica (solid) and reference (dashed) overlaid."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(variants.VARIANTS)
+    fig, axes = plt.subplots(3, n, figsize=(4.2 * n, 9), sharex=True, sharey="row",
+                             constrained_layout=True)
+    channels = (("bridge_m", 1e3, "midspan displacement [mm]"),
+                ("trolley_acc_m_s2", 1.0, "trolley acceleration [m/s$^2$]"),
+                ("weight_acc_m_s2", 1.0, "weight acceleration [m/s$^2$]"))
+    for col, v in enumerate(variants.VARIANTS):
+        for row, (name, scale, label) in enumerate(channels):
+            ax = axes[row, col]
+            for source, style, color in (("replica", "-", "tab:blue"),
+                                         ("reference", "--", "tab:orange")):
+                r = table.get(source, v)
+                ax.plot(r.time_s, getattr(r, name) * scale, style, color=color, lw=0.8,
+                        label=source)
+            if row == 0:
+                ax.set_title(v)
+            if col == 0:
+                ax.set_ylabel(label)
+            if row == 2:
+                ax.set_xlabel("time after release [s]")
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="lower right")
+    fig.suptitle("Hook release: MuJoCo replica and the three-mass reference "
+                 f"(accelerometers {P.ACCELEROMETER_CUTOFF_HZ:g} Hz low-pass)")
+    outputs.save_figure(fig, path)
+    plt.close(fig)
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``crane-mj table``."""
+    p = sub.add_parser(
+        "table", help="the paper's Table: every variant on the replica and the reference",
+        description="Run the four variants on the MuJoCo replica and on the reference "
+        "solver, apply the four criteria, compare with the published values.",
+    )
+    p.add_argument("--json", type=Path, default=None, help="write the table as JSON")
+    p.add_argument("--plot", type=Path, default=None,
+                   help="write the time histories (.png, .pdf, .svg)")
+    p.add_argument("--workers", type=argtypes.positive_int, default=None,
+                   help="worker processes (default: the number of cores)")
+    p.set_defaults(func=_cli)
+
+
+def _cli(args: argparse.Namespace) -> None:
+    outputs.check_writable(args.json, "JSON")
+    outputs.check_writable(args.plot, "plot")
+    if args.plot is not None:
+        outputs.figure_format(args.plot)
+    table = build(workers=args.workers)
+    if args.plot is not None:
+        plot(table, args.plot)
+    if args.json is not None:
+        outputs.write_json(args.json, table.document())
+    print(format_table(table))
+
+
