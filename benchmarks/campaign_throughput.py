@@ -1,0 +1,78 @@
+"""Campaign throughput: simulated seconds per wall second with 1 and 2 local workers.
+
+A stripes campaign of Kanai-Tajimi synthetics (``RECORDS`` seeds, ``LEVELS``,
+``DURATION_S`` each, vertical, nonlinear variant) is run through the
+campaign driver (:func:`crane_mj.campaign.execute`: process pool, journal
+fsynced per run) into a fresh directory, once per worker count. The pool is
+started and warmed (each worker has imported the package and built its rig)
+before the clock starts, so the figure is the steady-state rate; the pool's
+start-up is printed beside it. The same campaign must give the same rows with
+either count (checked, wall time excepted).
+
+Target (issue 5): 2 workers at least 1.8x one. On a 2-core machine anything
+else running (a test suite) takes a core and shows up directly in the ratio:
+the script prints the load average before and after.
+
+Run: python benchmarks/campaign_throughput.py
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from crane_mj import campaign as C
+from crane_mj import shake
+from crane_mj.rig import make_rig
+
+RECORDS = 4
+LEVELS = (0.3, 0.6, 0.9)
+DURATION_S = 4.0
+
+
+def _campaign() -> C.Campaign:
+    records = tuple(C.RecordRef(f"synthetic:{s}", shake.Source(synthetic=s))
+                    for s in range(RECORDS))
+    timestep = float(make_rig().model.opt.timestep)
+    return C.Campaign(f"synthetic:{RECORDS}", records, "pga", C.LimitState("strain", 800.0),
+                      "stripes", LEVELS, None, "nonlinear", "vertical", DURATION_S, timestep)
+
+
+def measure(workers: int) -> tuple[float, float, dict]:
+    """(simulated s per wall s, pool start-up [s], rows) for ``workers`` processes."""
+    campaign = _campaign()
+    start = time.perf_counter()
+    pool = C._Pool(workers)
+    warm = [pool.submit(campaign.spec(campaign.records[0], 0.1)) for _ in range(2 * workers)]
+    for fut in warm:
+        fut.result()
+    startup = time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        rows = C.execute(campaign, Path(tmp) / "out", lambda: pool, stream=open(os.devnull, "w"))
+        wall = time.perf_counter() - start
+    simulated = sum(r["duration_s"] for r in rows.values())
+    return simulated / wall, startup, rows
+
+
+def main() -> None:
+    print(f"{RECORDS} synthetics x {len(LEVELS)} levels = {RECORDS * len(LEVELS)} runs of "
+          f"{DURATION_S:g} s; {os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f}")
+    rates = {}
+    results = {}
+    for workers in (1, 2):
+        rate, startup, rows = measure(workers)
+        rates[workers], results[workers] = rate, rows
+        print(f"{workers} worker(s): {rate:6.2f} simulated s per wall s "
+              f"(pool start-up {startup:.2f} s, not counted)")
+    same = all({k: v for k, v in results[1][key].items() if k != "wall_time_s"}
+               == {k: v for k, v in results[2][key].items() if k != "wall_time_s"}
+               for key in results[1])
+    print(f"2 workers / 1 worker: {rates[2] / rates[1]:.2f}x (target >= 1.8x); "
+          f"same rows: {same}; load average after {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
