@@ -151,22 +151,37 @@ def _cord_bilateral(x: float) -> tuple[float, float]:
     return math.copysign(cord.tension_scalar(magnitude), x), _cord_law_slope(magnitude)
 
 
-def _one_sided(stiffness_N_m: float) -> ForceLaw:
-    """:func:`switched_spring` with a fixed stiffness C [N/m]."""
+SWITCHES: tuple[str, ...] = ("arctan", "sharp")
+"""One-sided spring laws: ``arctan``, the paper's switch (:func:`switched_spring`);
+``sharp``, C max(x, 0), the law of the MuJoCo replica's contact and cord. The
+sharp switch is a measurement tool: it separates what the arctan switch does
+(a pull of up to C/(pi k) in separation, a stiffness C/2 at first touch) from
+what the distributed bridge does (docs/identification.md, cross-validation)."""
 
-    def law(x: float) -> tuple[float, float]:
+
+def _one_sided(stiffness_N_m: float, switch: str = "arctan") -> ForceLaw:
+    """A one-sided spring of stiffness C [N/m] with the ``switch`` law."""
+
+    def arctan(x: float) -> tuple[float, float]:
         return switched_spring(x, stiffness_N_m)
 
-    return law
+    def sharp(x: float) -> tuple[float, float]:
+        return (stiffness_N_m * x, stiffness_N_m) if x > 0.0 else (0.0, 0.0)
+
+    laws = {"arctan": arctan, "sharp": sharp}
+    if switch not in laws:
+        raise ValueError(f"unknown switch {switch!r}; allowed: {', '.join(SWITCHES)}")
+    return laws[switch]
 
 
-def force_laws(variant: str) -> tuple[ForceLaw, ForceLaw]:
+def force_laws(variant: str, switch: str = "arctan") -> tuple[ForceLaw, ForceLaw]:
     """(contact law N(p), cord law T(e)) of ``variant``; each maps a
-    deformation [m] to (force [N], slope [N/m])."""
+    deformation [m] to (force [N], slope [N/m]). ``switch``: the one-sided
+    spring law (:data:`SWITCHES`), for the one-sided contact and linear cord."""
     v = variants.get(variant)
     if v.one_sided_contact:
-        contact = _one_sided(P.CONTACT_STIFFNESS_N_M)
-        cord_law = _cord_one_sided if v.cord_law else _one_sided(P.CORD_LINEAR_N_M)
+        contact = _one_sided(P.CONTACT_STIFFNESS_N_M, switch)
+        cord_law = _cord_one_sided if v.cord_law else _one_sided(P.CORD_LINEAR_N_M, switch)
     else:
         contact = _linear_spring(P.CONTACT_STIFFNESS_N_M)
         cord_law = _cord_bilateral if v.cord_law else _linear_spring(P.CORD_LINEAR_N_M)
@@ -187,11 +202,11 @@ def _masses() -> tuple[float, float, float, float]:
 
 
 def _system(
-    variant: str,
+    variant: str, switch: str = "arctan"
 ) -> tuple[Callable[[float, np.ndarray], np.ndarray], Callable[[float, np.ndarray], np.ndarray]]:
     """Right-hand side f(t, y) and its Jacobian df/dy for the state
     y = [X1, X2, X3, X1', X2', X3'] of ``variant``."""
-    contact, cord_law = force_laws(variant)
+    contact, cord_law = force_laws(variant, switch)
     c1, m1, m2, m3 = _masses()
     mu = P.DAMPING_KG_S
     g = P.GRAVITY_M_S2
@@ -233,17 +248,19 @@ def simulate(
     sample_rate_hz: float = P.SAMPLE_RATE_HZ,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
+    switch: str = "arctan",
 ) -> ReferenceResult:
     """Free damped vibration after the hook is cut, from the paper's ICs.
 
     Integrates the three-mass equations of ``variant`` over ``duration_s`` [s]
     with Radau IIA at tolerances ``rtol``/``atol`` and samples every channel at
-    ``sample_rate_hz`` [Hz], from t = 0 inclusive.
+    ``sample_rate_hz`` [Hz], from t = 0 inclusive. ``switch``: the one-sided
+    spring law (:data:`SWITCHES`; the paper's ``arctan`` unless measuring).
     """
     if not (duration_s > 0.0 and sample_rate_hz > 0.0):
         raise ValueError("duration_s and sample_rate_hz must be positive")
-    rhs, jac = _system(variant)
-    contact, cord_law = force_laws(variant)
+    rhs, jac = _system(variant, switch)
+    contact, cord_law = force_laws(variant, switch)
     samples = int(math.floor(duration_s * sample_rate_hz + 1e-9)) + 1
     time = np.arange(samples) / sample_rate_hz
     sol = solve_ivp(

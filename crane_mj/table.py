@@ -15,7 +15,10 @@ only compared with.
 Cross-validation (replica against reference, per variant): each criterion's
 relative difference, and the RMS difference of the midspan displacement over
 the first :data:`CROSS_CHECK_S` second, as a fraction of the reference's range
-over that second.
+over that second. For the one-sided variants the same comparison is made with
+the reference whose one-sided springs switch sharply (``reference-sharp``:
+:data:`crane_mj.reference.SWITCHES`), the replica's contact law: the
+measurement that tells the paper's arctan switch from the distributed bridge.
 
 The runs are independent jobs, spread over worker processes (MuJoCo's Python
 callback is global per process); the results do not depend on their number.
@@ -42,6 +45,9 @@ DURATION_S = 3.0
 CROSS_CHECK_S = 1.0
 """Window of the midspan-history comparison, from the release [s]."""
 SOURCES: tuple[str, ...] = ("replica", "reference")
+"""The solvers of the table's rows."""
+SHARP = "reference-sharp"
+"""The reference with sharp one-sided switches (cross-validation only)."""
 LABELS = {
     "bridge_displacement_amplitude_mm": "bridge first wave [mm]",
     "trolley_acceleration_amplitude_m_s2": "trolley acc. amplitude [m/s2]",
@@ -90,13 +96,14 @@ def run_job(job: tuple[str, str, float]) -> Record:
         run = simulate.drop(rig.make_rig(variant=variant), duration_s)
         return _record(source, variant, run.time, run.bridge, run.trolley_acc, run.weight_acc,
                        run.bounce > 0, time.perf_counter() - start)
-    if source == "reference":
+    if source in ("reference", SHARP):
         from crane_mj import reference
 
-        ref = reference.simulate(variant, duration_s)
+        switch = "sharp" if source == SHARP else "arctan"
+        ref = reference.simulate(variant, duration_s, switch=switch)
         return _record(source, variant, ref.time_s, ref.bridge_m, ref.trolley_acc_m_s2,
                        ref.weight_acc_m_s2, ref.bounce, time.perf_counter() - start)
-    raise ValueError(f"unknown source {source!r}; allowed: {', '.join(SOURCES)}")
+    raise ValueError(f"unknown source {source!r}; allowed: {', '.join((*SOURCES, SHARP))}")
 
 
 def midspan_rms_fraction(replica: Record, reference: Record, window_s: float = CROSS_CHECK_S
@@ -128,31 +135,38 @@ class Table:
     def get(self, source: str, variant: str) -> Record:
         return next(r for r in self.records if r.source == source and r.variant == variant)
 
-    def cross_validation(self, variant: str) -> dict[str, float]:
-        """Replica against reference for ``variant``: each criterion's relative
-        difference (replica / reference - 1) and the midspan RMS fraction."""
-        rep, ref = self.get("replica", variant), self.get("reference", variant)
+    def cross_validation(self, variant: str, against: str = "reference") -> dict[str, float]:
+        """Replica against ``against`` (a reference source) for ``variant``: each
+        criterion's relative difference (replica / reference - 1) and the
+        midspan RMS fraction."""
+        rep, ref = self.get("replica", variant), self.get(against, variant)
         out = {f"{k}_relative_difference": rep.criteria[k] / ref.criteria[k] - 1.0
                for k in P.CRITERIA}
         out["midspan_rms_fraction_first_s"] = midspan_rms_fraction(rep, ref)
         return out
 
+    def _cross_entry(self, variant: str) -> dict[str, Any]:
+        entry: dict[str, Any] = {"variant": variant, **self.cross_validation(variant)}
+        if variants.get(variant).one_sided_contact:
+            entry[SHARP] = self.cross_validation(variant, SHARP)
+        return entry
+
     def document(self) -> dict[str, Any]:
         """The JSON document of ``crane-mj table``."""
-        rows = [{"source": r.source, "variant": r.variant, **r.criteria} for r in self.records]
+        table_rows = [r for r in self.records if r.source in SOURCES]
+        rows = [{"source": r.source, "variant": r.variant, **r.criteria} for r in table_rows]
         deviations = [
             {"source": r.source, "variant": r.variant,
              **{k: deviation_percent(r.criteria[k], P.PUBLISHED_EXPERIMENT[k])
                 for k in P.CRITERIA}}
-            for r in self.records
+            for r in table_rows
         ]
         return {
             "rows": rows,
             "published": {"experiment": P.PUBLISHED_EXPERIMENT,
                           "paper_model": {v: dict(c) for v, c in PAPER_MODEL.items()}},
             "deviation_from_experiment_percent": deviations,
-            "cross_validation": [{"variant": v, **self.cross_validation(v)}
-                                 for v in variants.VARIANTS],
+            "cross_validation": [self._cross_entry(v) for v in variants.VARIANTS],
             "duration_s": self.duration_s,
             "wall_time_s": self.wall_time_s,
             "workers": self.workers,
@@ -161,8 +175,11 @@ class Table:
 
 def build(duration_s: float = DURATION_S, workers: int | None = None) -> Table:
     """Run every variant on both solvers in ``workers`` processes (default: the
-    number of cores, at most the 8 jobs); the records come back in a fixed order."""
+    number of cores, at most the number of jobs); the records come back in a fixed order."""
     jobs = [(s, v, duration_s) for v in variants.VARIANTS for s in SOURCES]
+    jobs += [(SHARP, v, duration_s) for v in variants.VARIANTS
+             if variants.get(v).one_sided_contact]
+    jobs.sort(key=lambda j: j[0] == "replica")  # the long reference jobs first
     workers = min(workers or os.cpu_count() or 1, len(jobs))
     start = time.perf_counter()
     if workers == 1:
@@ -201,6 +218,11 @@ def format_table(table: Table) -> str:
         frac = table.cross_validation(v)["midspan_rms_fraction_first_s"]
         lines.append(f"  midspan history, first {CROSS_CHECK_S:g} s: RMS(replica - reference) = "
                      f"{frac:.1%} of its range")
+        if variants.get(v).one_sided_contact:
+            sharp = table.cross_validation(v, SHARP)
+            diffs = ", ".join(f"{sharp[f'{k}_relative_difference']:+.1%}" for k in P.CRITERIA)
+            lines.append(f"  against the reference with sharp one-sided switches (the replica's "
+                         f"law): {diffs}; midspan {sharp['midspan_rms_fraction_first_s']:.1%}")
     lines.append("")
     lines.append(f"wall time {table.wall_time_s:.1f} s ({table.workers} worker processes)")
     return "\n".join(lines)

@@ -60,13 +60,29 @@ def test_bilateral_variants_agree_across_solvers(the_table: table.Table, variant
 
 
 @pytest.mark.parametrize("variant,rms", [("nonlinear", 0.044), ("linear-stiffness", 0.020)])
-def test_one_sided_variants_midspan_history(the_table: table.Table, variant: str,
-                                            rms: float) -> None:
-    """With a one-sided contact the histories part after the first landing; the
-    midspan RMS difference over the first second is measured, not hidden
-    (4.4 % and 2.0 % of its range; explained in docs/identification.md)."""
-    frac = the_table.cross_validation(variant)["midspan_rms_fraction_first_s"]
-    assert frac == pytest.approx(rms, abs=0.005)
+def test_one_sided_variants_part_from_the_arctan_reference(the_table: table.Table, variant: str,
+                                                           rms: float) -> None:
+    """With a one-sided contact the replica and the paper's reference part after
+    the first landing: midspan RMS difference over the first second 4.4 % and
+    2.0 % of its range; trolley acceleration -20.1 % and -3.9 %, bounce +14.5 %
+    and +19.7 % (measured, kept visible)."""
+    cv = the_table.cross_validation(variant)
+    assert cv["midspan_rms_fraction_first_s"] == pytest.approx(rms, abs=0.005)
+
+
+@pytest.mark.parametrize("variant", ["nonlinear", "linear-stiffness"])
+def test_one_sided_variants_agree_with_the_sharp_switch(the_table: table.Table,
+                                                        variant: str) -> None:
+    """The measurement that explains the difference: the same lumped equations
+    with sharp one-sided switches (the replica's contact and cord laws) agree
+    with the replica on every criterion within 2 % (measured: 1.3 % at most) and
+    on the midspan history within 1.5 % (0.7 %, 0.9 %). So the parting is the
+    paper's arctan switch (its pull in separation, its half stiffness at first
+    touch), not the distributed bridge and not the MuJoCo contact."""
+    cv = the_table.cross_validation(variant, table.SHARP)
+    for name in P.CRITERIA:
+        assert abs(cv[f"{name}_relative_difference"]) < 0.02, name
+    assert cv["midspan_rms_fraction_first_s"] < 0.015
 
 
 def test_results_do_not_depend_on_the_process(the_table: table.Table) -> None:
@@ -79,7 +95,7 @@ def test_results_do_not_depend_on_the_process(the_table: table.Table) -> None:
 
 def test_json_rows_and_plot(the_table: table.Table, tmp_path: Path) -> None:
     doc = the_table.document()
-    assert len(doc["rows"]) == 2 * len(variants.VARIANTS)
+    assert len(doc["rows"]) == 2 * len(variants.VARIANTS)  # the sharp runs are no rows
     for row in doc["rows"]:
         assert set(row) == {"source", "variant", *P.CRITERIA}
         assert row["source"] in table.SOURCES and row["variant"] in variants.VARIANTS
