@@ -12,7 +12,9 @@ between them but the callback), each from the rig's hanging equilibrium
   on the state, which the contact count printed beside it shows).
 
 The ratio replica / bare is the price of the Python callback. Printed also:
-the cost of one call of the callback alone, called from Python.
+the cost of one call of the callback alone, called from Python, and for
+context the per-step cost of a whole shake (:func:`crane_mj.shake.shake`,
+which samples every step from Python and moves the base before each).
 
 Run: OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/callback_cost.py
 """
@@ -23,7 +25,7 @@ import time
 
 import mujoco
 
-from crane_mj import cordforce, rig
+from crane_mj import cordforce, rig, shake
 
 STEPS = 5000
 """Steps per timing: 1 s of simulated time at the 0.2 ms step."""
@@ -53,6 +55,14 @@ def callback_alone(r: rig.Rig, calls: int = 200_000) -> float:
     return (time.perf_counter() - start) / calls
 
 
+def shake_per_step(r: rig.Rig, duration_s: float = 1.0) -> float:
+    """Wall time per step [s] of the simulation loop of a shake (a synthetic, 0.2 g)."""
+    dt = float(r.model.opt.timestep)
+    loaded = shake.load_motion(shake.Source(synthetic=1), dt, duration_s)
+    base = shake.base_motion(loaded.motion, "vertical", loaded.duration_s, dt, 0.2)
+    return min(shake.shake(r, base).run.wall_time_s for _ in range(3)) / round(duration_s / dt)
+
+
 def main() -> None:
     replica = rig.make_rig(variant="nonlinear")
     bare = rig.make_rig(variant="nonlinear")
@@ -68,6 +78,7 @@ def main() -> None:
           f"({h / t_bare:6.0f}x real time; {n_bare} contacts at the end)")
     print(f"ratio replica / bare: {t_rep / t_bare:.2f}x  (one Python call of act_bias alone: "
           f"{t_cb * 1e6:.2f} us)")
+    print(f"for context, a whole shake's loop: {shake_per_step(replica) * 1e6:.2f} us/step")
 
 
 if __name__ == "__main__":
