@@ -2,7 +2,7 @@
 
 The record is a 30 s Kanai-Tajimi synthetic (seed 1, vertical, design PGA
 0.2 g, so 0.18 g vertical), run
-for each variant at the rig's step (0.5 ms, one step per sample). Reported:
+for each variant at the rig's step (params.TIMESTEP_S, one step per sample). Reported:
 the simulation loop's wall time (``Run.wall_time_s``), the whole shake
 (motion preparation, simulation, summary with its response-spectrum estimate)
 and the real-time factor, simulated seconds per wall second, of each.

@@ -482,7 +482,10 @@ def load_record(spec: str | os.PathLike[str]) -> GroundMotion:
     if reader is None:
         _fail(spec, None, f"unknown record format {suffix or '(no suffix)'!r}",
               "a file ending in .AT2 (PEER NGA) or .csv")
-    return reader(spec)
+    try:
+        return reader(spec)
+    except OSError as exc:
+        _fail(spec, None, f"cannot read record: {exc.strerror or exc}", "a readable file")
 
 
 # --- FEMA P695 record sets -----------------------------------------------------

@@ -240,6 +240,8 @@ def test_uplift_strong_not_weak(synthetic: gm.GroundMotion, vertical_pga_g: floa
     assert doc["uplift_count"] > 0 if lifts else doc["uplift_count"] == 0
     assert (doc["max_uplift_mm"] > 0.1) is lifts
     assert (doc["uplift_total_s"] > 0.0) is lifts
+    # a vertical input leaves the weight on its vertical, bounce or not (symmetry)
+    assert doc["weight_swing_deg"] < 1e-6
 
 
 def test_base_motion_scaling_and_components(synthetic: gm.GroundMotion) -> None:
