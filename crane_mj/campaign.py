@@ -531,8 +531,9 @@ def _clock(seconds: float) -> str:
 # --- the driver --------------------------------------------------------------------------
 
 
-def _open_out(out: Path, manifest: dict[str, Any]) -> None:
-    """Create ``out`` or check that it holds this campaign; refuse another's."""
+def _open_out(out: Path, manifest: dict[str, Any], create: bool = True) -> None:
+    """Check that ``out`` is new or holds this campaign (refuse another's); if
+    ``create``, make it and write the manifest when missing."""
     if out.exists() and not out.is_dir():
         raise CraneError(f"{out}: not a directory")
     path = out / MANIFEST
@@ -550,6 +551,8 @@ def _open_out(out: Path, manifest: dict[str, Any]) -> None:
     if stray:
         raise CraneError(f"{out} holds campaign files ({', '.join(stray)}) but no manifest; "
                          "not overwriting")
+    if not create:
+        return
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -569,7 +572,7 @@ def execute(campaign: Campaign, out: Path, executor_factory: Callable[[], _Execu
     replaying each hunt through the journal first. Rows are journalled as they
     complete.
     """
-    _open_out(out, campaign.manifest())
+    _open_out(out, campaign.manifest(), create=False)
     journal = Journal(out / JOURNAL)
     cached = journal.rows
     planned: list[tuple[str, str]] = []
@@ -614,7 +617,12 @@ def execute(campaign: Campaign, out: Path, executor_factory: Callable[[], _Execu
     if not todo:
         journal.close()
         return {k: cached[k] for k in planned}
-    executor = executor_factory()
+    executor = executor_factory()  # a scheduler that cannot be reached stops here
+    try:
+        _open_out(out, campaign.manifest())
+    except BaseException:
+        executor.close()
+        raise
     pending: dict[Any, RunSpec] = {}
     try:
         for spec in todo:

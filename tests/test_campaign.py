@@ -225,9 +225,9 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str],
 def test_unreachable_scheduler(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("distributed")
     line = _one_line_error(capsys, [*STRIPES, "--scheduler", "tcp://127.0.0.1:9",
-                                    "--out", str(tmp_path)])
+                                    "--out", str(tmp_path / "x")])
     assert "cannot reach Dask scheduler" in line
-    assert not (tmp_path / C.JOURNAL).exists()
+    assert not (tmp_path / "x").exists()
 
 
 def test_foreign_out_dir_is_refused_untouched(stripes_two_workers: Path,
