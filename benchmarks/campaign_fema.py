@@ -25,7 +25,8 @@ import time
 from pathlib import Path
 
 from crane_mj import campaign as C
-from crane_mj import cli
+from crane_mj import cli, shake
+from crane_mj import groundmotion as gm
 
 LEVELS = ("0.25", "0.5", "0.75", "1", "1.5", "2", "3", "4")
 """Design PGAs [g] (the vertical motion is 0.90 of each)."""
@@ -45,9 +46,12 @@ def report(out: Path, workers: int) -> None:
           f"time per run (one worker's view)")
     if len(rows) < total:
         records = {r["record_key"] for r in rows}
-        print(f"EXTRAPOLATION (not a measurement): {total} runs x {wall / len(rows):.2f} s / "
-              f"{workers} workers = {total * wall / len(rows) / workers / 60:.1f} min "
-              f"(from {len(records)} of {RECORDS} records, whose lengths differ)")
+        whole = len(LEVELS) * sum(gm.fema_record(i, "far-field").duration_s
+                                  + shake.FREE_VIBRATION_S for i in range(RECORDS))
+        print(f"EXTRAPOLATION (not a measurement): the whole campaign simulates {whole:.0f} s; "
+              f"at the measured {wall / sim:.3f} wall s per simulated s per worker and "
+              f"{workers} workers: {whole * wall / sim / workers / 60:.1f} min "
+              f"(rate from {len(records)} of {RECORDS} records)")
 
 
 def main() -> None:
