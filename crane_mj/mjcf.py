@@ -18,10 +18,18 @@ Geometry (x along the span from the pin, z up, the rig's plane is x-z):
   actuator ``cord_law`` whose bias is computed by a MuJoCo callback
   (:mod:`crane_mj.cordforce`);
 - dampers mu: tendons ``damper_ground`` (midspan to ground) and
-  ``trolley_bridge`` (trolley to midspan), and the cord tendon's damping; the
-  ``trolley_bridge`` tendon also carries the bilateral contact spring of the
-  variants whose trolley cannot lift off (stiffness 0 in the file);
+  ``trolley_bridge`` (trolley to midspan), and the cord tendon's damping;
+- bilateral contact of the variants whose trolley cannot lift off: the soft
+  tendon equality ``bilateral_contact`` holding ``trolley_bridge`` at its
+  touching length with the stiffness C2 (inactive in the file);
 - hook: a joint equality holding ``weight_z`` at the held position.
+
+Solver: MuJoCo's ``discrete`` integrator with PGS. The hinge springs sit on
+the joint diagonals and are integrated implicitly (stable at any step), and so
+are the constraint rows (contact, supports, hook, bilateral contact); PGS
+leaves the tendon dampers and the cord callback explicit, which their slow
+rates (mu / m, at most 200 1/s on the midspan) allow, and halves the cost of
+a step against Newton's matrix-free metric (benchmarks/drop_speed.py).
 
 All joint positions are zero in the unloaded configuration: straight bridge,
 wheel just touching the bridge, cord at its natural length, gravity off.
@@ -73,7 +81,8 @@ def _vec(*xs: float) -> str:
     return " ".join(_f(x) for x in xs)
 
 
-def _xml(contact_solref: tuple[float, float], keyframes: str) -> str:
+def _xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, float],
+         keyframes: str) -> str:
     ident = identify.identified()
     n = P.SEGMENTS
     seg = P.SPAN_M / n
@@ -141,7 +150,7 @@ def _xml(contact_solref: tuple[float, float], keyframes: str) -> str:
 <mujoco model="crane_rig">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{_f(P.TIMESTEP_S)}" gravity="0 0 {_f(-P.GRAVITY_M_S2)}" integrator="discrete"
-          cone="pyramidal">
+          solver="PGS" cone="pyramidal">
     <flag autoreset="disable"/>
   </option>
   <size memory="1M"/>
@@ -216,6 +225,9 @@ def _xml(contact_solref: tuple[float, float], keyframes: str) -> str:
     <connect name="roller_support" body1="seg_{n - 1}" body2="roller" anchor="{_vec(seg, 0, 0)}"
              solref="{_vec(*SUPPORT_SOLREF)}"/>
     <joint name="hook" joint1="weight_z" polycoef="0 0 0 0 0" solref="{_vec(*SUPPORT_SOLREF)}"/>
+    <tendon name="bilateral_contact" tendon1="trolley_bridge" polycoef="0 0 0 0 0"
+            active="false" solref="{_vec(*bilateral_solref)}"
+            solimp="{_vec(CONTACT_IMPEDANCE, CONTACT_IMPEDANCE, 0.001, 0.5, 2)}"/>
   </equality>
   <tendon>
     <spatial name="cord" damping="{_f(P.DAMPING_KG_S)}" width="0.002" rgba="0.9 0.9 0.2 1">
@@ -289,43 +301,56 @@ def _keyframes_xml(model: mujoco.MjModel) -> str:
     return "\n".join(lines)
 
 
-def contact_solref() -> tuple[float, float]:
-    """Direct-form solref (-k, -b) of the trolley contact giving the paper's C2.
-
-    MuJoCo scales a direct-form stiffness by the contact's effective mass and
-    impedance, so k is calibrated by a measurement: on a provisional model
-    (k = 1) in the held state, the normal force is evaluated at two wheel
-    positions 1 um apart; the slope is the force per unit penetration per
-    unit k, and k = C2 / slope (the force law is linear in k). The contact
-    carries no damping of its own: the paper's mu acts in parallel, through
-    the ``trolley_bridge`` tendon. ``tests/test_contact.py`` measures the
-    resulting stiffness in a static equilibrium.
-    """
-    provisional = cordforce.compile_xml(_xml((-1.0, 0.0), ""))
-    data = mujoco.MjData(provisional)
+def _row_slope(model: mujoco.MjModel, row_type: int, eq_active: bool) -> float:
+    """Force per unit penetration [N/m] of the one constraint row of ``row_type``
+    in the held state, by evaluating it at two wheel positions 1 um apart."""
+    data = mujoco.MjData(model)
     held = _held_qpos(
-        provisional, P.HELD_CORD_ELONGATION_LAW_M, float(cord.tension(P.HELD_CORD_ELONGATION_LAW_M))
+        model, P.HELD_CORD_ELONGATION_LAW_M, float(cord.tension(P.HELD_CORD_ELONGATION_LAW_M))
     )
-    trolley = provisional.joint("trolley_z").qposadr[0]
+    trolley = model.joint("trolley_z").qposadr[0]
+    bilateral = model.equality("bilateral_contact").id
     forces = []
     for shift in (0.0, -1e-6):
         data.qpos[:] = held
         data.qpos[trolley] += shift
+        data.eq_active[bilateral] = eq_active
         with cordforce.suspended():  # the same numbers whether or not a rig is loaded
-            mujoco.mj_forward(provisional, data)
-        rows = np.flatnonzero(data.efc_type == mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
+            mujoco.mj_forward(model, data)
+        rows = np.flatnonzero(data.efc_type == row_type)
+        if row_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY:
+            rows = rows[data.efc_id[rows] == bilateral]
         if len(rows) != 1:
-            raise RuntimeError(f"expected one trolley contact row when held, found {len(rows)}")
+            raise RuntimeError(f"expected one row of type {row_type} when held, found {len(rows)}")
         forces.append(float(data.efc_force[rows[0]]))
-    slope = (forces[1] - forces[0]) / 1e-6
-    return (-P.CONTACT_STIFFNESS_N_M / slope, 0.0)
+    return abs(forces[1] - forces[0]) / 1e-6
+
+
+def calibrated_solrefs() -> tuple[tuple[float, float], tuple[float, float]]:
+    """Direct-form solrefs (-k, -b) of the one-sided trolley contact and of the
+    bilateral contact (the ``bilateral_contact`` tendon equality) giving C2.
+
+    MuJoCo scales a direct-form stiffness by the row's effective mass and
+    impedance, so k is calibrated by a measurement: on a provisional model
+    (k = 1) in the held state, the row's force is evaluated at two wheel
+    positions 1 um apart; the slope is the force per unit penetration per
+    unit k, and k = C2 / slope (the force law is linear in k). Neither row
+    carries damping of its own: the paper's mu acts in parallel, through the
+    ``trolley_bridge`` tendon. ``tests/test_rig.py`` measures the resulting
+    stiffness of both in a static equilibrium.
+    """
+    provisional = cordforce.compile_xml(_xml((-1.0, 0.0), (-1.0, 0.0), ""))
+    contact = _row_slope(provisional, mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS, False)
+    provisional.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    bilateral = _row_slope(provisional, mujoco.mjtConstraint.mjCNSTR_EQUALITY, True)
+    return (-P.CONTACT_STIFFNESS_N_M / contact, 0.0), (-P.CONTACT_STIFFNESS_N_M / bilateral, 0.0)
 
 
 def build_xml() -> str:
     """The complete MJCF text of the rig."""
-    solref = contact_solref()
-    without_keys = cordforce.compile_xml(_xml(solref, ""))
-    return _xml(solref, _keyframes_xml(without_keys))
+    contact, bilateral = calibrated_solrefs()
+    without_keys = cordforce.compile_xml(_xml(contact, bilateral, ""))
+    return _xml(contact, bilateral, _keyframes_xml(without_keys))
 
 
 def main() -> None:

@@ -4,8 +4,9 @@ The variants differ only in two switches (:mod:`crane_mj.variants`):
 
 - contact: one-sided, the MuJoCo contact pair ``trolley_contact`` (C2 in
   compression, nothing when the trolley lifts off); or bilateral, the contact
-  pair off and the ``trolley_bridge`` tendon given the stiffness C2 about the
-  touching length (it pulls as it pushes, so the trolley cannot lift off);
+  pair off and the soft equality ``bilateral_contact`` on, holding the
+  ``trolley_bridge`` tendon at its touching length with the stiffness C2 (it
+  pulls as it pushes, so the trolley cannot lift off);
 - cord: through the ``cord_law`` actuator's callback, always: the law (with
   slack, or on |x| for the bilateral variant) or the linear 680 N/m
   (one-sided, or bilateral); see :mod:`crane_mj.cordforce`.
@@ -121,7 +122,6 @@ def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
     """Set the model's contact and cord switches for ``variant`` (in place)."""
     cord_id = model.tendon("cord").id
     act_id = model.actuator("cord_law").id
-    lever_id = model.tendon("trolley_bridge").id
     modes = {(True, True): cordforce.MODE_SLACK, (True, False): cordforce.MODE_ABSOLUTE,
              (False, True): cordforce.MODE_LINEAR_SLACK, (False, False): cordforce.MODE_LINEAR_BOTH}
     model.actuator_biasprm[act_id, 1] = modes[variant.cord_law, variant.one_sided_contact]
@@ -129,10 +129,9 @@ def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
     contact_bit = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     if variant.one_sided_contact:
         model.opt.disableflags &= ~contact_bit
-        model.tendon_stiffness[lever_id] = 0.0
     else:
         model.opt.disableflags |= contact_bit
-        model.tendon_stiffness[lever_id] = _numeric(model, "contact_stiffness")
+    model.eq_active0[model.equality("bilateral_contact").id] = not variant.one_sided_contact
 
 
 def make_rig(path: Path | str = mjcf.MODEL_PATH, variant: str = "nonlinear") -> Rig:

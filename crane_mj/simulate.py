@@ -190,9 +190,10 @@ def _channels(
         contact = _sensor(model, sensors, "contact_force")[:, 0].copy()
         bounce = (contact <= 0.0).astype(float)
     else:
-        lever = model.tendon("trolley_bridge").id
-        rest = float(model.tendon_lengthspring[lever, 0])
-        contact = float(model.tendon_stiffness[lever]) * (
+        # the bilateral_contact equality's spring: C2 times the tendon's shortening
+        # from its touching length (its length in the unloaded configuration)
+        rest = float(model.tendon_length0[model.tendon("trolley_bridge").id])
+        contact = float(model.numeric("contact_stiffness").data[0]) * (
             rest - _sensor(model, sensors, "trolley_bridge_length")[:, 0]
         )
         bounce = (contact < 0.0).astype(float)

@@ -3,7 +3,7 @@
 <mujoco model="crane_rig">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.0002" gravity="0 0 -9.81" integrator="discrete"
-          cone="pyramidal">
+          solver="PGS" cone="pyramidal">
     <flag autoreset="disable"/>
   </option>
   <size memory="1M"/>
@@ -159,13 +159,16 @@
   </worldbody>
   <contact>
     <pair name="trolley_contact" geom1="wheel" geom2="seg_10" condim="1"
-          solref="-89336581.7684 0"
+          solref="-89535836.0684 0"
           solimp="0.001 0.001 0.001 0.5 2"/>
   </contact>
   <equality>
     <connect name="roller_support" body1="seg_20" body2="roller" anchor="0.072380952381 0 0"
              solref="0.0002 1"/>
     <joint name="hook" joint1="weight_z" polycoef="0 0 0 0 0" solref="0.0002 1"/>
+    <tendon name="bilateral_contact" tendon1="trolley_bridge" polycoef="0 0 0 0 0"
+            active="false" solref="-268465409.342 0"
+            solimp="0.001 0.001 0.001 0.5 2"/>
   </equality>
   <tendon>
     <spatial name="cord" damping="5" width="0.002" rgba="0.9 0.9 0.2 1">

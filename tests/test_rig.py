@@ -57,17 +57,34 @@ def test_measured_contact_stiffness() -> None:
 
 
 def test_bilateral_contact_stiffness() -> None:
-    """The bilateral variants' trolley-bridge spring is C2 and pulls as well as pushes."""
-    r = rig.make_rig(variant="linear")
+    """Bilateral variants: the ``bilateral_contact`` equality, measured in the static
+    held state, carries the trolley's load with the stiffness C2 (within 2 %), and
+    pulls the trolley down when it is lifted above the touching length."""
+    r = rig.make_rig(variant="linear-geometry")  # cord law: the held state is static
+    mujoco.mj_step(r.model, r.data, 1000)
+    eq = r.model.equality("bilateral_contact").id
     lever = r.model.tendon("trolley_bridge").id
-    assert r.model.tendon_stiffness[lever] == P.CONTACT_STIFFNESS_N_M
-    tz = r.model.joint("trolley_z").qposadr[0]
-    forces = []
-    for shift in (0.0, 1e-5):
-        r.data.qpos[tz] += shift
-        mujoco.mj_forward(r.model, r.data)
-        forces.append(r.data.ten_length[lever])
-    assert (forces[1] - forces[0]) == pytest.approx(1e-5, rel=1e-6)  # the spring's stroke
+
+    def row_force() -> float:
+        rows = np.flatnonzero((r.data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+                              & (r.data.efc_id == eq))
+        assert rows.size == 1
+        return float(r.data.efc_force[rows[0]])
+
+    load = P.TROLLEY_MASS_KG * P.GRAVITY_M_S2 + cord.tension(0.1423)
+    compression = r.model.tendon_length0[lever] - r.data.ten_length[lever]
+    pushing = row_force()
+    print(f"bilateral: {pushing:.3f} N over {compression * 1e6:.3f} um")
+    assert abs(pushing) == pytest.approx(load, rel=1e-3)
+    assert abs(pushing) / compression == pytest.approx(P.CONTACT_STIFFNESS_N_M, rel=0.02)
+    # after the release it pulls: the trolley never leaves the bridge by more than
+    # the spring's stretch under that pull (measured: 8.3 N, 0.83 um)
+    run = simulate.drop(rig.make_rig(variant="linear"), 0.5)
+    pull = -float(np.min(run.contact_force))
+    gap = float(np.max(run.trolley - run.bridge))
+    print(f"bilateral pull {pull:.1f} N, largest gap {gap * 1e6:.2f} um")
+    assert pull > 5.0
+    assert gap == pytest.approx(pull / P.CONTACT_STIFFNESS_N_M, rel=0.05)
 
 
 def test_held_state_is_static() -> None:
