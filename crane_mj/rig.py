@@ -75,9 +75,8 @@ class Rig:
     data: mujoco.MjData
     variant: variants.Variant
     gravity_m_s2: float
-    """Nominal gravity of the model [m/s^2]: the at-rest reading of the vertical
-    accelerometers, subtracted to zero them (the shake tests vary
-    ``model.opt.gravity`` to impose the ground's acceleration)."""
+    """Gravity of the model [m/s^2]: the at-rest reading of the vertical
+    accelerometers, subtracted to zero them."""
 
     @property
     def hook_id(self) -> int:

@@ -5,19 +5,15 @@ guide ropes' anchors, the floor, the damper anchors) is the rig's base, and
 the base moves rigidly with the ground: vertically (z) and along the bridge
 (x), each alone or together. The rig is simulated in the base's frame, which
 accelerates with a_g(t) = (a_gx, 0, a_gz): there every body of mass m feels
-the inertial force -m a_g beside its weight m g, and for a rigid base motion
-that is exactly a change of gravity,
-
-    g_eff(t) = g - a_g(t) = (-a_gx(t), 0, -g - a_gz(t))     [m/s^2],
-
-set in ``model.opt.gravity`` before each integration step
-(:func:`base_excitation`) and restored to the model's nominal gravity
-afterwards. Joint coordinates, and with them every displacement channel of
-:class:`crane_mj.simulate.Run`, are then relative to the base. MuJoCo's
-accelerometer reads a_rel - g_eff = a_abs - g, so the zeroed channels of the
-Run (the reading minus the nominal g) are ABSOLUTE accelerations, as a real
-accelerometer on a shaking table measures (``tests/test_shake.py`` checks
-this to rounding against the second difference of the trajectory plus a_g).
+the inertial force -m a_g at its centre of mass beside its weight m g,
+applied by :func:`crane_mj.simulate.advance` as a body force at every step.
+Joint coordinates, and with them every displacement channel of
+:class:`crane_mj.simulate.Run`, are then relative to the base; MuJoCo's
+accelerometer reads a_rel - g, and the Run adds a_g back, so its zeroed
+channels are ABSOLUTE accelerations, as a real accelerometer on a shaking
+table measures (``tests/test_shake.py`` checks this to rounding against the
+second difference of the trajectory plus a_g, and the whole scheme against
+an exact single oscillator on the base).
 
 Time grid. The simulation samples every step (one step per sample, 5 kHz at
 the rig's 0.2 ms timestep); the ground acceleration is linearly interpolated
@@ -60,12 +56,10 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
 from scipy.linalg import eigh
 
@@ -138,40 +132,6 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "weight_swing_deg",
 )
 """The JSON keys of issue 4, in its order (:func:`summary` adds a few more)."""
-
-
-# --- base excitation ---------------------------------------------------------
-
-
-def gravity_shift(
-    model: mujoco.MjModel, gravity_m_s2: float, acc_x_m_s2: float, acc_z_m_s2: float
-) -> None:
-    """Set the model's gravity to g - a_g for a base accelerating with a_g [m/s^2].
-
-    ``gravity_m_s2`` is the nominal gravity's magnitude g (acting along -z).
-    """
-    model.opt.gravity[0] = -acc_x_m_s2
-    model.opt.gravity[2] = -gravity_m_s2 - acc_z_m_s2
-
-
-def base_excitation(
-    model: mujoco.MjModel,
-    gravity_m_s2: float,
-    acc_x_m_s2: np.ndarray,
-    acc_z_m_s2: np.ndarray,
-) -> Callable[[int, mujoco.MjData], None]:
-    """The ``before_chunk(i, data)`` callback that moves the base.
-
-    ``acc_x_m_s2``, ``acc_z_m_s2``: the ground acceleration at the step grid's
-    times t_j = j h [m/s^2]. At sample i, before the step from t_i to
-    t_{i+1}, the callback sets g_eff = g - a_g(t_i) (:func:`gravity_shift`),
-    so that one step per sample holds each value over one step.
-    """
-
-    def before_chunk(i: int, _data: mujoco.MjData) -> None:
-        gravity_shift(model, gravity_m_s2, acc_x_m_s2[i], acc_z_m_s2[i])
-
-    return before_chunk
 
 
 # --- ground motions ------------------------------------------------------------
@@ -397,22 +357,18 @@ class ShakeResult:
 def shake(rig: Rig, base: BaseMotion) -> ShakeResult:
     """Shake ``rig`` from its hanging equilibrium with ``base``.
 
-    The step is ``base.dt_s`` (one step per sample); the model's timestep and
-    gravity are restored afterwards, also on error.
+    The step is ``base.dt_s`` (one step per sample); the model's timestep is
+    restored afterwards, also on error.
     """
     model = rig.model
-    nominal_gravity = model.opt.gravity.copy()
     nominal_timestep = float(model.opt.timestep)
     ax, az = base.horizontal_m_s2, base.vertical_m_s2
+    ground = np.column_stack([ax, np.zeros_like(ax), az])
     try:
         model.opt.timestep = base.dt_s
         rig.reset_hanging()
-        run = simulate.run(
-            rig, base.duration_s, 1.0 / base.dt_s,
-            base_excitation(model, rig.gravity_m_s2, ax, az),
-        )
+        run = simulate.run(rig, base.duration_s, 1.0 / base.dt_s, ground)
     finally:
-        model.opt.gravity[:] = nominal_gravity
         model.opt.timestep = nominal_timestep
     return ShakeResult(run, base, ax, az, base.displacement_m())
 

@@ -1,15 +1,25 @@
 """Time stepping of a rig and extraction of its recorded channels.
 
-Python runs once per recorded sample, not per step: ``mj_step`` advances the
-steps between samples in C. Each sample keeps the sensor vector and qpos; the
-channels are computed from them afterwards, vectorised.
+No Python runs per step: :func:`advance` hands the steps to MuJoCo's
+``rollout`` (C) in chunks of :data:`CHUNK_STEPS`, which records the state and
+the sensor vector of every step; the channels are computed from them
+afterwards, vectorised. (The cord law's callback is the only Python MuJoCo
+calls inside a step.)
 
 Sample i describes the state at its time stamp t_i exactly: MuJoCo evaluates
 the sensors in the forward pass at the start of a step, so the sensors of t_i
-are read after the first step leaving t_i (and qpos before it). Acceleration
-sensors then read that step's step map (v(t_i + h) - v(t_i)) / h under the
-``discrete`` integrator: the mean acceleration over the step, what a real
-accelerometer averaging over one timestep measures.
+are those of the step leaving t_i (and qpos is the state before it).
+Acceleration sensors then read that step's step map (v(t_i + h) - v(t_i)) / h
+under the ``discrete`` integrator: the mean acceleration over the step, what
+a real accelerometer averaging over one timestep measures.
+
+Base excitation (the shake tests): the rig is simulated in the frame of its
+base, which accelerates with a_g(t); every body of mass m then feels the
+inertial force -m a_g at its centre of mass, applied here as MuJoCo's
+``xfrc_applied`` at each step, held over the step at a_g(t_j) of its start.
+Displacements are then relative to the base, and a_g is added back to the
+accelerometer channels, which read absolute acceleration as a real
+accelerometer on a shaking table does.
 
 A diverging simulation (a MuJoCo instability warning, or a non-finite state)
 stops with :class:`SimulationDivergedError` naming the simulated time.
@@ -18,7 +28,6 @@ stops with :class:`SimulationDivergedError` naming the simulated time.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 
 import mujoco
@@ -125,46 +134,112 @@ def steps_per_sample(timestep_s: float, sample_rate_hz: float) -> int:
     return steps
 
 
-def _check(data: mujoco.MjData) -> None:
-    if any(data.warning[w].number for w in _UNSTABLE) or not np.isfinite(data.qpos).all():
+CHUNK_STEPS = 5000
+"""Steps per ``rollout`` call: bounds the memory of the recorded states (a few MB)."""
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_FORCES = mujoco.mjtState.mjSTATE_XFRC_APPLIED | mujoco.mjtState.mjSTATE_EQ_ACTIVE
+
+
+def _offset(model: mujoco.MjModel, spec: int, part: int) -> int:
+    """Index of ``part`` (one mjtState bit) in a state vector of ``spec``."""
+    return mujoco.mj_stateSize(model, spec & (part - 1))
+
+
+def _diverged(model: mujoco.MjModel, data: mujoco.MjData, states: np.ndarray,
+              first_step: int, t0: float) -> None:
+    """Raise if the chunk of ``states`` (rows after steps first_step + 1, ...)
+    holds a value that is not finite or above MuJoCo's mjMAXVAL, or MuJoCo warned
+    of an instability (then at the chunk's end if no row shows it)."""
+    bad = np.flatnonzero(~(np.abs(states) < mujoco.mjMAXVAL).all(axis=1))  # NaN or huge
+    warned = any(data.warning[w].number for w in _UNSTABLE)
+    if bad.size or warned:
+        step = first_step + 1 + (int(bad[0]) if bad.size else states.shape[0] - 1)
         raise SimulationDivergedError(
-            f"simulation diverged at t = {data.time:.6f} s (non-finite or exploding state)"
+            f"simulation diverged at t = {t0 + step * model.opt.timestep:.6f} s "
+            "(non-finite or exploding state)"
         )
+
+
+def advance(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    samples: int,
+    every: int = 1,
+    ground_m_s2: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Step ``data`` from its current state and record ``samples`` samples, one
+    every ``every`` steps: (qpos at the sample times, samples x nq; the sensor
+    vector of the step leaving each sample, samples x nsensordata).
+
+    ``ground_m_s2``: the base's acceleration (x, y, z) at each step's start,
+    (samples - 1) * every + 1 rows [m/s^2], applied as the body force -m a_g on
+    every body; None: the base is at rest. ``data`` ends one step past the
+    last sample, its time advanced accordingly. Raises
+    SimulationDivergedError naming the simulated time.
+    """
+    from mujoco import rollout
+
+    nstep = (samples - 1) * every + 1
+    if ground_m_s2 is not None and ground_m_s2.shape != (nstep, 3):
+        raise ValueError(f"ground_m_s2 has shape {ground_m_s2.shape}; expected ({nstep}, 3)")
+    nq, neq = model.nq, model.neq
+    qpos_at = _offset(model, _STATE, mujoco.mjtState.mjSTATE_QPOS)
+    eq_at = _offset(model, _FORCES, mujoco.mjtState.mjSTATE_EQ_ACTIVE)
+    state = np.empty(mujoco.mj_stateSize(model, _STATE))
+    mujoco.mj_getState(model, data, state, _STATE)
+    control = np.zeros((1, 1, mujoco.mj_stateSize(model, _FORCES)))
+    control[..., eq_at:eq_at + neq] = data.eq_active
+    masses = model.body_mass[:, None]
+    qpos = np.empty((samples, nq))
+    sensors = np.empty((samples, model.nsensordata))
+    qpos[0] = data.qpos
+    t0 = data.time
+    for first in range(0, nstep, CHUNK_STEPS):
+        count = min(CHUNK_STEPS, nstep - first)
+        if ground_m_s2 is not None:
+            forces = np.zeros((count, model.nbody, 6))
+            forces[:, :, :3] = -masses[None] * ground_m_s2[first:first + count, None, :]
+            control = np.repeat(control[:, :1], count, axis=1)
+            control[0, :, :eq_at] = forces.reshape(count, -1)
+        states, sens = rollout.rollout(model, data, state, control, control_spec=_FORCES,
+                                       nstep=count, initial_warmstart=data.qacc_warmstart)
+        _diverged(model, data, states[0], first, t0)
+        steps = np.arange(first, first + count)
+        leaving = steps % every == 0  # the step leaving a sample
+        sensors[steps[leaving] // every] = sens[0, leaving]
+        arriving = (steps + 1) % every == 0  # the step arriving at a sample
+        index = (steps[arriving] + 1) // every
+        keep = index < samples
+        qpos[index[keep]] = states[0, arriving][keep, qpos_at:qpos_at + nq]
+        state = states[0, -1]
+    mujoco.mj_setState(model, data, state, _STATE)
+    data.time = t0 + nstep * model.opt.timestep
+    return qpos, sensors
 
 
 def run(
     rig: Rig,
     duration_s: float,
     sample_rate_hz: float = P.SAMPLE_RATE_HZ,
-    before_chunk: Callable[[int, mujoco.MjData], None] | None = None,
+    ground_m_s2: np.ndarray | None = None,
 ) -> Run:
     """Advance ``rig`` from its current state for ``duration_s`` and record it.
 
-    The first sample is the current state (t = 0). ``before_chunk(i, data)``,
-    if given, is called at sample i, before the steps leaving it (the shake
-    tests set the base acceleration there). The run ends one step past its
-    last sample (that step's forward pass gives the last sample's sensors).
+    The first sample is the current state (t = 0). ``ground_m_s2``: the base's
+    acceleration (x, y, z) at every step of the run [m/s^2] (see
+    :func:`advance`; the shake tests), added to the accelerometer channels.
     """
     if not duration_s > 0:
         raise CraneError(f"duration must be positive, got {duration_s}")
     model, data = rig.model, rig.data
-    chunk = steps_per_sample(model.opt.timestep, sample_rate_hz)
+    every = steps_per_sample(model.opt.timestep, sample_rate_hz)
     n = int(round(duration_s * sample_rate_hz)) + 1
-    sensors = np.empty((n, model.nsensordata))
-    qpos = np.empty((n, model.nq))
     start = time.perf_counter()
-    for i in range(n):
-        if before_chunk is not None:
-            before_chunk(i, data)
-        qpos[i] = data.qpos
-        mujoco.mj_step(model, data)
-        _check(data)
-        sensors[i] = data.sensordata
-        if chunk > 1 and i < n - 1:
-            mujoco.mj_step(model, data, chunk - 1)
-            _check(data)
+    qpos, sensors = advance(model, data, n, every, ground_m_s2)
     wall = time.perf_counter() - start
-    return _channels(rig, np.arange(n) / sample_rate_hz, sensors, qpos, wall, (n - 1) * chunk + 1)
+    ground_z = np.zeros(n) if ground_m_s2 is None else ground_m_s2[::every, 2]
+    return _channels(rig, np.arange(n) / sample_rate_hz, sensors, qpos, wall,
+                     (n - 1) * every + 1, ground_z)
 
 
 def _sensor(model: mujoco.MjModel, sensors: np.ndarray, name: str) -> np.ndarray:
@@ -173,7 +248,8 @@ def _sensor(model: mujoco.MjModel, sensors: np.ndarray, name: str) -> np.ndarray
 
 
 def _channels(
-    rig: Rig, t: np.ndarray, sensors: np.ndarray, qpos: np.ndarray, wall: float, steps: int
+    rig: Rig, t: np.ndarray, sensors: np.ndarray, qpos: np.ndarray, wall: float, steps: int,
+    ground_z: np.ndarray,
 ) -> Run:
     model = rig.model
     ref = rig.unloaded_sites_z()
@@ -204,8 +280,8 @@ def _channels(
         strain_gauge_1=gauge(1),
         strain_gauge_2=gauge(2),
         bounce=bounce,
-        trolley_acc=_sensor(model, sensors, "trolley_acc")[:, 2] - g,
-        weight_acc=_sensor(model, sensors, "weight_acc")[:, 2] - g,
+        trolley_acc=_sensor(model, sensors, "trolley_acc")[:, 2] - g + ground_z,
+        weight_acc=_sensor(model, sensors, "weight_acc")[:, 2] - g + ground_z,
         bridge=_sensor(model, sensors, "midspan_pos")[:, 2] - ref["midspan"],
         trolley=_sensor(model, sensors, "trolley_z")[:, 0].copy(),
         weight=_sensor(model, sensors, "weight_z")[:, 0].copy(),

@@ -14,7 +14,7 @@ import pytest
 import scipy.signal
 from rerun.chunk import RrdReader
 
-from crane_mj import cli, reference, shake, spectra
+from crane_mj import cli, reference, shake, simulate, spectra
 from crane_mj import groundmotion as gm
 from crane_mj import params as P
 from crane_mj.rig import make_rig
@@ -42,22 +42,17 @@ def _oscillator(freq_hz: float, zeta: float, mass: float, integrator: str) -> mu
 def _shake_oscillator(
     model: mujoco.MjModel, acc_z: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Shake the oscillator from its static rest with the rig's callback, one step
-    per sample as for the rig (the sampling of :func:`crane_mj.simulate.run`).
-    Returns qpos at each sample [m] and the sensor rows of the same states
-    (accelerometer xyz, position, velocity; acceleration of the step leaving it)."""
+    """Shake the oscillator from its static rest by the rig's scheme
+    (:func:`crane_mj.simulate.advance`, the body force -m a_g, one step per
+    sample). Returns u at each sample [m] (from the static rest) and the sensor
+    rows of the same states (accelerometer xyz, position, velocity; the
+    acceleration of the step leaving it, relative to the base)."""
     u_static = -G * model.body_mass[1] / model.jnt_stiffness[0]
     data = mujoco.MjData(model)
     data.qpos[0] = u_static
-    before_chunk = shake.base_excitation(model, G, np.zeros_like(acc_z), acc_z)
-    q = np.empty(acc_z.size)
-    sensors = np.empty((acc_z.size, 5))
-    for i in range(acc_z.size):
-        before_chunk(i, data)
-        q[i] = data.qpos[0]
-        mujoco.mj_step(model, data)
-        sensors[i] = data.sensordata
-    return q - u_static, sensors
+    ground = np.column_stack([np.zeros((acc_z.size, 2)), acc_z])
+    q, sensors = simulate.advance(model, data, acc_z.size, 1, ground)
+    return q[:, 0] - u_static, sensors
 
 
 @pytest.fixture(scope="module")
@@ -70,29 +65,30 @@ def sdof_input() -> np.ndarray:
 @pytest.mark.parametrize("freq_hz,zeta", [(2.0, 0.035), (5.0, 0.05)])
 def test_oscillator_on_base_matches_exact(sdof_input: np.ndarray, freq_hz: float,
                                           zeta: float) -> None:
-    """Gravity shift vs the exact (Nigam-Jennings) oscillator: within 0.5 % of the peak.
+    """Base body force vs the exact (Nigam-Jennings) oscillator: within 0.5 % of the peak.
 
     Integrator: MuJoCo's Euler (semi-implicit in damping only, no numerical
     damping of the spring), so that the comparison measures the base
     excitation; the rig's ``discrete`` integrator is backward Euler, checked
-    exactly below. Measured: 0.12 % at 2 Hz, 0.29 % at 5 Hz.
+    exactly below. Measured at the 0.2 ms step: 0.05 % at 2 Hz, 0.12 % at 5 Hz.
     """
     model = _oscillator(freq_hz, zeta, 1.3, "Euler")
     u, sensors = _shake_oscillator(model, sdof_input)
     exact = spectra.sdof_response(sdof_input, H, 1.0 / freq_hz, zeta)
     assert np.max(np.abs(u - exact)) < 0.005 * np.max(np.abs(exact))
-    # the accelerometer reads the ABSOLUTE acceleration: a_abs = -(k u + c u') / m
+    # the zeroed accelerometer plus a_g is the ABSOLUTE acceleration -(k u + c u') / m
     k, c, m = model.jnt_stiffness[0], model.dof_damping[0], model.body_mass[1]
     u_sensed = sensors[:, 3] + G * m / k
     absolute = -(k * u_sensed + c * sensors[:, 4]) / m
-    assert np.max(np.abs(sensors[:, 2] - G - absolute)) < 1e-9 * np.max(np.abs(absolute))
+    assert np.max(np.abs(sensors[:, 2] - G + sdof_input - absolute)) < 1e-9 * np.max(
+        np.abs(absolute))
 
 
 def test_discrete_integrator_is_backward_euler(sdof_input: np.ndarray) -> None:
     """Under the rig's ``discrete`` integrator the shaken oscillator follows backward
     Euler of m u'' + c u' + k u = -m a_g to rounding, with a_g(t_i) over the
     step from t_i; and the zeroed accelerometer is the trajectory's second difference
-    plus a_g: the gravity shift is exact, the integrator's damping is its own."""
+    relative to the base: the body force is exact, the integrator's damping is its own."""
     model = _oscillator(2.0, 0.035, 1.3, "discrete")
     u, sensors = _shake_oscillator(model, sdof_input)
     k, c, m = model.jnt_stiffness[0], model.dof_damping[0], model.body_mass[1]
@@ -105,11 +101,10 @@ def test_discrete_integrator_is_backward_euler(sdof_input: np.ndarray) -> None:
     scale = np.max(np.abs(u))
     assert np.max(np.abs(u - expected)) < 1e-12 * scale
     second_difference = (u[2:] - 2 * u[1:-1] + u[:-2]) / H**2
-    # sensor row i: the mean acceleration of the step leaving t_i, under a_g(t_i),
-    # i.e. (u[i+1] - 2 u[i] + u[i-1]) / h^2 + a_g(t_i)
+    # sensor row i: the mean acceleration of the step leaving t_i relative to the
+    # base, i.e. (u[i+1] - 2 u[i] + u[i-1]) / h^2
     zeroed = sensors[1:-1, 2] - G
-    assert np.max(np.abs(zeroed - second_difference - sdof_input[1:-1])) < 1e-8 * np.max(
-        np.abs(zeroed))
+    assert np.max(np.abs(zeroed - second_difference)) < 1e-8 * np.max(np.abs(zeroed))
 
 
 # --- the rig ------------------------------------------------------------------
@@ -134,9 +129,8 @@ def test_zero_input_stays_at_rest(variant: str) -> None:
     model) under 0.01 m/s^2 (measured: 3 um; the keyframe settles by micrometres
     in the supports' equality constraints, a ringing of 0.05 m/s^2 raw over the
     first milliseconds, 0.003 m/s^2 after the filter), no uplift, no
-    slack, gravity and timestep restored."""
+    slack, timestep restored."""
     rig = make_rig(variant=variant)
-    nominal = rig.model.opt.gravity.copy()
     zero = gm.GroundMotion("zero", H, np.zeros(2), "zero")
     result = shake.shake(rig, shake.base_motion(zero, "both", 2.0, H))
     run = result.run
@@ -145,7 +139,6 @@ def test_zero_input_stays_at_rest(variant: str) -> None:
     doc = shake.summary(rig, result)
     assert doc["peak_trolley_acc_m_s2"] < 0.01 and doc["peak_weight_acc_m_s2"] < 0.01
     assert doc["uplift_count"] == 0 and doc["slack_count"] == 0
-    assert np.array_equal(rig.model.opt.gravity, nominal)
     assert rig.model.opt.timestep == H
 
 

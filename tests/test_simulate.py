@@ -1,0 +1,46 @@
+"""simulate.advance: MuJoCo's rollout in chunks gives exactly the plain step loop."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from crane_mj import rig, simulate
+
+
+def _plain_loop(r: rig.Rig, samples: int, every: int) -> tuple[np.ndarray, np.ndarray]:
+    """The definition: qpos at each sample, sensors of the step leaving it."""
+    qpos, sensors = [], []
+    for i in range(samples):
+        qpos.append(r.data.qpos.copy())
+        mujoco.mj_step(r.model, r.data)
+        sensors.append(r.data.sensordata.copy())
+        if i < samples - 1:
+            mujoco.mj_step(r.model, r.data, every - 1)
+    return np.array(qpos), np.array(sensors)
+
+
+@pytest.mark.parametrize("every", [1, 3])
+def test_advance_equals_the_step_loop(monkeypatch: pytest.MonkeyPatch, every: int) -> None:
+    """Bit for bit, across rollout chunk boundaries (chunks of 7 steps here),
+    with the hook released (the equality's state is carried through)."""
+    monkeypatch.setattr(simulate, "CHUNK_STEPS", 7)
+    runs = []
+    for use_rollout in (True, False):
+        r = rig.make_rig()
+        r.release()
+        if use_rollout:
+            runs.append(simulate.advance(r.model, r.data, 40, every))
+        else:
+            runs.append(_plain_loop(r, 40, every))
+    for fast, plain in zip(runs[0], runs[1], strict=True):
+        np.testing.assert_array_equal(fast, plain)
+
+
+def test_divergence_names_the_step_time() -> None:
+    r = rig.make_rig()
+    r.release()
+    r.data.qvel[:] = 1e12
+    with pytest.raises(simulate.SimulationDivergedError, match=r"diverged at t = 0\.000200 s"):
+        simulate.advance(r.model, r.data, 10)
