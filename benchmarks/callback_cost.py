@@ -13,8 +13,9 @@ between them but the callback), each from the rig's hanging equilibrium
 
 The ratio replica / bare is the price of the Python callback. Printed also:
 the cost of one call of the callback alone, called from Python, and for
-context the per-step cost of a whole shake (:func:`crane_mj.shake.shake`,
-which samples every step from Python and moves the base before each).
+context the per-step cost of a whole shake (:func:`crane_mj.shake.shake`:
+MuJoCo's rollout records every step and applies the base's body force, built
+in numpy per chunk of steps).
 
 Run: OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/callback_cost.py
 """
