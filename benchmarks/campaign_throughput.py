@@ -11,7 +11,10 @@ either count (checked, wall time excepted).
 
 Target (issue 5): 2 workers at least 1.8x one. On a 2-core machine anything
 else running (a test suite) takes a core and shows up directly in the ratio:
-the script prints the load average before and after.
+the script prints the load average before and after. To tell the campaign's
+own overhead from the machine's, the same runs are also timed as bare
+``run_one`` calls mapped over a plain process pool (no journal, no progress,
+no scheduling): that ratio is the most any driver can get on this machine.
 
 Run: python benchmarks/campaign_throughput.py
 """
@@ -21,6 +24,8 @@ from __future__ import annotations
 import os
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 
 from crane_mj import campaign as C
@@ -57,6 +62,19 @@ def measure(workers: int) -> tuple[float, float, dict]:
     return simulated / wall, startup, rows
 
 
+def machine_limit(workers: int) -> float:
+    """Simulated s per wall s of the same runs as bare ``C.run_one`` calls over a
+    plain pool of ``workers`` processes (warmed before the clock starts)."""
+    campaign = _campaign()
+    specs = [campaign.spec(r, level) for r in campaign.records for level in LEVELS]
+    with ProcessPoolExecutor(workers, mp_context=get_context("forkserver")) as pool:
+        list(pool.map(C.run_one, specs[:workers]))
+        start = time.perf_counter()
+        rows = list(pool.map(C.run_one, specs))
+        wall = time.perf_counter() - start
+    return sum(r["duration_s"] for r in rows) / wall
+
+
 def main() -> None:
     print(f"{RECORDS} synthetics x {len(LEVELS)} levels = {RECORDS * len(LEVELS)} runs of "
           f"{DURATION_S:g} s; {os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f}")
@@ -72,6 +90,10 @@ def main() -> None:
                for key in results[1])
     print(f"2 workers / 1 worker: {rates[2] / rates[1]:.2f}x (target >= 1.8x); "
           f"same rows: {same}; load average after {os.getloadavg()[0]:.2f}")
+    bare = {workers: machine_limit(workers) for workers in (1, 2)}
+    print(f"the machine's limit, bare runs on a plain pool: {bare[1]:.2f} and {bare[2]:.2f} "
+          f"simulated s per wall s, {bare[2] / bare[1]:.2f}x; the campaign reaches "
+          f"{rates[2] / bare[2]:.0%} of it with 2 workers")
 
 
 if __name__ == "__main__":
