@@ -250,11 +250,23 @@ class Campaign:
             "component": self.component,
             "duration_s": self.duration_s,
             "timestep_s": self.timestep_s,
+            "model_sha256": model_digest(),
         }
 
     def spec(self, record: RecordRef, level: float) -> RunSpec:
         return RunSpec(record, self.im, level, self.component, self.variant, self.duration_s,
                        self.limit_state)
+
+
+@functools.cache
+def model_digest() -> str:
+    """SHA-256 of the rig's model file: a campaign resumes only on the same model
+    (a changed solver, step or parameter is a different campaign)."""
+    import hashlib
+
+    from crane_mj import mjcf
+
+    return hashlib.sha256(mjcf.MODEL_PATH.read_bytes()).hexdigest()
 
 
 # --- one run (in a worker process) ---------------------------------------------------

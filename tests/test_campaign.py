@@ -239,6 +239,20 @@ def test_foreign_out_dir_is_refused_untouched(stripes_two_workers: Path,
     assert {p.name: p.read_bytes() for p in stripes_two_workers.iterdir()} == before
 
 
+def test_campaign_of_another_model_is_refused(stripes_two_workers: Path, tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """The manifest records the model file's digest: the same command on a changed
+    model (another solver, step or parameter) is a different campaign."""
+    out = tmp_path / "old"
+    out.mkdir()
+    manifest = json.loads((stripes_two_workers / C.MANIFEST).read_text())
+    assert manifest["model_sha256"] == C.model_digest()
+    manifest["model_sha256"] = "0" * 64
+    (out / C.MANIFEST).write_text(json.dumps(manifest))
+    line = _one_line_error(capsys, [*STRIPES, "--out", str(out)])
+    assert "different campaign" in line and "model_sha256" in line
+
+
 def test_campaign_files_without_manifest_are_refused(tmp_path: Path,
                                                      capsys: pytest.CaptureFixture[str]) -> None:
     (tmp_path / C.JOURNAL).write_text("somebody's results\n")
