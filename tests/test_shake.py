@@ -222,9 +222,9 @@ def test_uplift_strong_not_weak(synthetic: gm.GroundMotion, vertical_pga_g: floa
                                 lifts: bool) -> None:
     """Nonlinear variant, vertical Kanai-Tajimi synthetic (firm soil, 2.5 Hz, near
     the rig's first mode): at 1.2 g the trolley lifts off the bridge, at 0.05 g
-    it stays on. (Measured thresholds of the vertical peak: this synthetic 0.98 g;
-    FEMA P695 NORTHR/MUL009 as a vertical motion 0.40 g; steady sines 0.75 g at
-    1 Hz, 0.135 g at 2 Hz, 1.15 g at 3 Hz, 1.39 g at 5 Hz, none up to 4 g at
+    it stays on. (Measured thresholds of the vertical peak: this synthetic 0.97 g;
+    FEMA P695 NORTHR/MUL009 as a vertical motion 0.39 g; steady sines 0.745 g at
+    1 Hz, 0.133 g at 2 Hz, 1.14 g at 3 Hz, 1.36 g at 5 Hz, none up to 4 g at
     8 Hz, where the flexible bridge isolates the trolley from the base: a peak
     above 1 g is neither necessary nor by itself sufficient.)"""
     rig = make_rig(variant="nonlinear")
