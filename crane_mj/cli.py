@@ -89,7 +89,7 @@ def _print_drop(summary: dict, rrd: Path) -> None:
     print(f"drop test, variant {s['variant']}: {s['sim_time_s']:.3f} s simulated in "
           f"{s['wall_time_s']:.3f} s ({rtf:.0f}x real time, {s['steps']} steps of "
           f"{s['timestep_s'] * 1e3:g} ms)")
-    print(f"  peaks: bridge {peaks['bridge_mm']:.1f} mm, strain "
+    print(f"  peaks of the raw channels: bridge {peaks['bridge_mm']:.1f} mm, strain "
           f"{peaks['strain_gauge_1_ue']:.0f} ue, trolley acc {peaks['trolley_acc_m_s2']:.1f} m/s2, "
           f"weight acc "
           f"{peaks['weight_acc_m_s2']:.1f} m/s2, cord {peaks['cord_tension_n']:.1f} N, "
