@@ -304,7 +304,6 @@ def simulate(
         raise ValueError("duration_s and sample_rate_hz must be positive")
     b = beam(modes, EI_N_m2)
     rhs, jac = _system(variant, b, switch)
-    contact, cord_law = reference.force_laws(variant, switch)
     samples = int(math.floor(duration_s * sample_rate_hz + 1e-9)) + 1
     time = np.arange(samples) / sample_rate_hz
     sol = solve_ivp(
@@ -317,19 +316,8 @@ def simulate(
     dof = modes + 2
     acc = np.array([rhs(0.0, y[:, i])[dof + modes:] for i in range(samples)]).T
     bridge = b.midspan @ y[:modes]
-    penetration = bridge - y[modes]
-    elongation = y[modes] - y[modes + 1]
-    return reference.ReferenceResult(
-        time_s=time,
-        bridge_m=bridge,
-        trolley_m=y[modes],
-        weight_m=y[modes + 1],
-        trolley_acc_m_s2=acc[0],
-        weight_acc_m_s2=acc[1],
-        contact_force_n=np.array([contact(p)[0] for p in penetration]),
-        cord_tension_n=np.array([cord_law(e)[0] for e in elongation]),
-        bounce=penetration < 0.0,
-        variant=variant,
+    return reference.ReferenceResult.from_motion(
+        variant, time, bridge, y[modes], y[modes + 1], acc[0], acc[1], switch
     )
 
 

@@ -106,6 +106,24 @@ class ReferenceResult:
     bounce: np.ndarray
     variant: str
 
+    @classmethod
+    def from_motion(
+        cls, variant: str, time_s: np.ndarray, bridge_m: np.ndarray, trolley_m: np.ndarray,
+        weight_m: np.ndarray, trolley_acc_m_s2: np.ndarray, weight_acc_m_s2: np.ndarray,
+        switch: str = "arctan",
+    ) -> ReferenceResult:
+        """The channels of a run from its displacements and accelerations: the
+        contact force and cord tension by ``variant``'s force laws, and the bounce."""
+        contact, cord_law = force_laws(variant, switch)
+        penetration = bridge_m - trolley_m
+        return cls(
+            time_s=time_s, bridge_m=bridge_m, trolley_m=trolley_m, weight_m=weight_m,
+            trolley_acc_m_s2=trolley_acc_m_s2, weight_acc_m_s2=weight_acc_m_s2,
+            contact_force_n=np.array([contact(p)[0] for p in penetration]),
+            cord_tension_n=np.array([cord_law(e)[0] for e in trolley_m - weight_m]),
+            bounce=penetration < 0.0, variant=variant,
+        )
+
 
 def switched_spring(x: float, stiffness_N_m: float) -> tuple[float, float]:
     """The paper's one-sided spring: force c(x) x with the arctan switch
@@ -260,7 +278,6 @@ def simulate(
     if not (duration_s > 0.0 and sample_rate_hz > 0.0):
         raise ValueError("duration_s and sample_rate_hz must be positive")
     rhs, jac = _system(variant, switch)
-    contact, cord_law = force_laws(variant, switch)
     samples = int(math.floor(duration_s * sample_rate_hz + 1e-9)) + 1
     time = np.arange(samples) / sample_rate_hz
     sol = solve_ivp(
@@ -271,20 +288,7 @@ def simulate(
         raise RuntimeError(f"Radau failed for variant {variant!r}: {sol.message}")
     y = sol.y
     acc = np.array([rhs(0.0, y[:, i])[3:] for i in range(samples)]).T
-    penetration = y[0] - y[1]
-    elongation = y[1] - y[2]
-    return ReferenceResult(
-        time_s=time,
-        bridge_m=y[0],
-        trolley_m=y[1],
-        weight_m=y[2],
-        trolley_acc_m_s2=acc[1],
-        weight_acc_m_s2=acc[2],
-        contact_force_n=np.array([contact(p)[0] for p in penetration]),
-        cord_tension_n=np.array([cord_law(e)[0] for e in elongation]),
-        bounce=penetration < 0.0,
-        variant=variant,
-    )
+    return ReferenceResult.from_motion(variant, time, y[0], y[1], y[2], acc[1], acc[2], switch)
 
 
 def linear_system_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
