@@ -26,7 +26,8 @@ import time
 
 import mujoco
 
-from crane_mj import cordforce, rig, shake
+from crane_mj.rig import callback, compiled
+from crane_mj.seismic import shake
 
 STEPS = 5000
 """Steps per timing: 1 s of simulated time at the 0.2 ms step."""
@@ -34,7 +35,7 @@ STEPS = 5000
 REPEATS = 7
 
 
-def time_steps(r: rig.Rig, steps: int = STEPS, repeats: int = REPEATS) -> tuple[float, int]:
+def time_steps(r: compiled.Rig, steps: int = STEPS, repeats: int = REPEATS) -> tuple[float, int]:
     """Best wall time per step [s] of ``steps`` steps from the hanging state, and the
     number of active contacts at the end (a check that the work per step is alike)."""
     best = float("inf")
@@ -46,17 +47,17 @@ def time_steps(r: rig.Rig, steps: int = STEPS, repeats: int = REPEATS) -> tuple[
     return best / steps, int(r.data.ncon)
 
 
-def callback_alone(r: rig.Rig, calls: int = 200_000) -> float:
+def callback_alone(r: compiled.Rig, calls: int = 200_000) -> float:
     """Wall time of one Python call of the callback [s]."""
     act = r.model.actuator("cord_law").id
     r.reset_hanging()
     start = time.perf_counter()
     for _ in range(calls):
-        cordforce.act_bias(r.model, r.data, act)
+        callback.act_bias(r.model, r.data, act)
     return (time.perf_counter() - start) / calls
 
 
-def shake_per_step(r: rig.Rig, duration_s: float = 1.0) -> float:
+def shake_per_step(r: compiled.Rig, duration_s: float = 1.0) -> float:
     """Wall time per step [s] of the simulation loop of a shake (a synthetic, 0.2 g)."""
     dt = float(r.model.opt.timestep)
     loaded = shake.load_motion(shake.Source(synthetic=1), dt, duration_s)
@@ -65,8 +66,8 @@ def shake_per_step(r: rig.Rig, duration_s: float = 1.0) -> float:
 
 
 def main() -> None:
-    replica = rig.make_rig(variant="nonlinear")
-    bare = rig.make_rig(variant="nonlinear")
+    replica = compiled.make_rig(variant="nonlinear")
+    bare = compiled.make_rig(variant="nonlinear")
     bare.model.actuator_biastype[bare.model.actuator("cord_law").id] = mujoco.mjtBias.mjBIAS_NONE
     h = float(replica.model.opt.timestep)
     t_rep, n_rep = time_steps(replica)

@@ -24,9 +24,10 @@ import os
 import time
 from pathlib import Path
 
-from crane_mj import campaign as C
-from crane_mj import cli, shake
-from crane_mj import groundmotion as gm
+from crane_mj import cli
+from crane_mj.campaign import core as C
+from crane_mj.seismic import groundmotion as gm
+from crane_mj.seismic import shake
 
 LEVELS = ("0.25", "0.5", "0.75", "1", "1.5", "2", "3", "4")
 """Design PGAs [g] (the vertical motion is 0.90 of each)."""

@@ -28,9 +28,9 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
-from crane_mj import campaign as C
-from crane_mj import shake
-from crane_mj.rig import make_rig
+from crane_mj.campaign import core as C
+from crane_mj.rig.compiled import make_rig
+from crane_mj.seismic import shake
 
 RECORDS = 4
 LEVELS = (0.3, 0.6, 0.9)

@@ -34,9 +34,11 @@ from functools import partial
 
 import numpy as np
 
-from crane_mj import metrics, modal_reference, reference, rig, simulate, variants
-from crane_mj import params as P
-from crane_mj.variants import VARIANTS
+from crane_mj.common import stepping
+from crane_mj.paper import criteria, modal_reference, reference
+from crane_mj.rig import compiled, variants
+from crane_mj.rig import params as P
+from crane_mj.rig.variants import VARIANTS
 
 DURATION_S = 3.0
 MODES: tuple[int, ...] = (1, 2, 3, 5, 8)
@@ -57,11 +59,11 @@ def _row(name: str, crit: dict[str, float], x1_0: float, rms: float | None, wall
 
 
 def _print_reference(name: str, r: reference.ReferenceResult, wall: float,
-                     replica: simulate.Run, window: np.ndarray) -> None:
+                     replica: stepping.Run, window: np.ndarray) -> None:
     """Print one reference's row: criteria, X1(0), RMS midspan difference to the replica."""
     if r.time_s.size != replica.time.size or np.max(np.abs(r.time_s - replica.time)) > 1e-9:
         raise RuntimeError("reference and replica are not sampled at the same times")
-    crit = metrics.criteria(r.time_s, r.bridge_m, r.trolley_acc_m_s2, r.weight_acc_m_s2,
+    crit = criteria.criteria(r.time_s, r.bridge_m, r.trolley_acc_m_s2, r.weight_acc_m_s2,
                             r.bounce)
     diff = replica.bridge[window] - r.bridge_m[window]
     rms = float(np.sqrt(np.mean(diff**2)) / np.ptp(r.bridge_m[window]))
@@ -78,7 +80,7 @@ def main(selected: tuple[str, ...] = VARIANTS) -> None:
               f"reference midspan, RMS over the first {RMS_WINDOW_S:g} s / reference's range)")
         print(header, flush=True)
         replica, wall_replica = _timed(
-            lambda v=variant: simulate.drop(rig.make_rig(variant=v), DURATION_S))
+            lambda v=variant: stepping.drop(compiled.make_rig(variant=v), DURATION_S))
         window = replica.time <= RMS_WINDOW_S + 1e-12
         add = partial(_print_reference, replica=replica, window=window)
         lumped, wall = _timed(lambda v=variant: reference.simulate(v, DURATION_S))
@@ -100,7 +102,7 @@ def main(selected: tuple[str, ...] = VARIANTS) -> None:
             modal, wall = _timed(lambda v=variant, k=k, ei=ei: modal_reference.simulate(
                 v, DURATION_S, modes=k, switch="sharp", EI_N_m2=ei))
             add(f"K={k} sharp EI*", modal, wall)
-        crit = metrics.criteria(replica.time, replica.bridge, replica.trolley_acc,
+        crit = criteria.criteria(replica.time, replica.bridge, replica.trolley_acc,
                                 replica.weight_acc, replica.bounce > 0)
         print(_row("replica (MuJoCo)", crit, float(replica.bridge[0]), None, wall_replica))
         print(flush=True)

@@ -9,18 +9,19 @@ import time
 
 import mujoco
 
-from crane_mj import rig, simulate
-from crane_mj.variants import VARIANTS
+from crane_mj.common import stepping
+from crane_mj.rig import compiled
+from crane_mj.rig.variants import VARIANTS
 
 
 def main(repeats: int = 5) -> None:
     for variant in VARIANTS:
-        r = rig.make_rig(variant=variant)
-        best = min(simulate.drop(r, 3.0).wall_time_s for _ in range(repeats))
+        r = compiled.make_rig(variant=variant)
+        best = min(stepping.drop(r, 3.0).wall_time_s for _ in range(repeats))
         steps = round(3.0 / r.model.opt.timestep)
         print(f"{variant:17s} 3 s drop: {best * 1e3:7.1f} ms wall, {steps / best:9.0f} steps/s, "
               f"{3.0 / best:5.1f}x real time")
-    r = rig.make_rig()
+    r = compiled.make_rig()
     r.reset_held()
     r.release()
     n = 6000

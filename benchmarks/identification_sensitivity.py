@@ -15,8 +15,9 @@ from __future__ import annotations
 import dataclasses
 from unittest import mock
 
-from crane_mj import identify, metrics, reference
-from crane_mj import params as P
+from crane_mj.paper import criteria, reference
+from crane_mj.rig import identify
+from crane_mj.rig import params as P
 
 SCALES = (0.5, 0.75, 1.0, 1.5, 2.0)
 
@@ -27,7 +28,7 @@ def criteria_with(c1_scale: float, m1_scale: float) -> dict[str, float]:
                                  m1_kg=base.m1_kg * m1_scale)
     with mock.patch.object(identify, "identified", return_value=scaled):
         r = reference.simulate("nonlinear", 3.0)
-    return metrics.criteria(r.time_s, r.bridge_m, r.trolley_acc_m_s2, r.weight_acc_m_s2,
+    return criteria.criteria(r.time_s, r.bridge_m, r.trolley_acc_m_s2, r.weight_acc_m_s2,
                             r.bounce)
 
 

@@ -14,19 +14,20 @@ from __future__ import annotations
 
 import time
 
-from crane_mj import rig, shake
-from crane_mj.variants import VARIANTS
+from crane_mj.rig import compiled
+from crane_mj.rig.variants import VARIANTS
+from crane_mj.seismic import shake
 
 DURATION_S = 30.0
 
 
 def main(repeats: int = 3) -> None:
-    dt = rig.make_rig().model.opt.timestep
+    dt = compiled.make_rig().model.opt.timestep
     motion = shake.load_motion(shake.Source(synthetic=1), dt, DURATION_S).motion
     print(f"{motion.name}: {DURATION_S:g} s at {dt * 1e3:g} ms steps "
           f"({round(DURATION_S / dt)} steps)")
     for variant in VARIANTS:
-        r = rig.make_rig(variant=variant)
+        r = compiled.make_rig(variant=variant)
         best_sim = best_total = float("inf")
         for _ in range(repeats):
             start = time.perf_counter()

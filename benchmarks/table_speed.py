@@ -7,7 +7,7 @@ Run: python benchmarks/table_speed.py
 
 from __future__ import annotations
 
-from crane_mj import table
+from crane_mj.paper import table
 
 
 def main() -> None:

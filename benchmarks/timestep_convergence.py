@@ -3,7 +3,7 @@
 For each timestep, the nonlinear and linear variants are dropped for 3 s and
 sampled at every step: peak |bridge displacement|, peak cord tension and the
 paper's four criteria (the acceleration criteria only where the step rate
-reaches metrics.MIN_SAMPLE_RATE_HZ). The last columns give each value's
+reaches criteria.MIN_SAMPLE_RATE_HZ). The last columns give each value's
 change against the finest step.
 Run: python benchmarks/timestep_convergence.py
 """
@@ -12,23 +12,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from crane_mj import metrics, rig, simulate
+from crane_mj.common import stepping
+from crane_mj.paper import criteria
+from crane_mj.rig import compiled
 
 TIMESTEPS_S = (1e-3, 5e-4, 4e-4, 2e-4, 1e-4, 5e-5)
 
 
 def figures(variant: str, timestep: float) -> dict[str, float]:
-    r = rig.make_rig(variant=variant)
+    r = compiled.make_rig(variant=variant)
     r.model.opt.timestep = timestep
-    run = simulate.drop(r, 3.0, sample_rate_hz=1.0 / timestep)
+    run = stepping.drop(r, 3.0, sample_rate_hz=1.0 / timestep)
     out = {"peak_bridge_mm": float(np.abs(run.bridge).max() * 1e3),
            "peak_cord_n": float(run.cord_tension.max()),
-           "first_wave_mm": metrics.bridge_first_wave_amplitude_mm(run.time, run.bridge),
-           "bounce_s": metrics.bounce_duration_s(run.time, run.bounce > 0)}
-    if 1.0 / timestep >= metrics.MIN_SAMPLE_RATE_HZ * (1 - 1e-9):
+           "first_wave_mm": criteria.bridge_first_wave_amplitude_mm(run.time, run.bridge),
+           "bounce_s": criteria.bounce_duration_s(run.time, run.bounce > 0)}
+    if 1.0 / timestep >= criteria.MIN_SAMPLE_RATE_HZ * (1 - 1e-9):
         for name, acc in (("trolley_acc", run.trolley_acc), ("weight_acc", run.weight_acc)):
-            filtered = metrics.accelerometer(run.time, acc)
-            out[name] = metrics.amplitude_after_first_half_wave(filtered)
+            filtered = criteria.accelerometer(run.time, acc)
+            out[name] = criteria.amplitude_after_first_half_wave(filtered)
     out["wall_s"] = run.wall_time_s
     return out
 

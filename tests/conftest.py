@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import pytest
 
-from crane_mj import cordforce, mjcf, rig
+from crane_mj.rig import callback, compiled, generator
 
 
 def bare_bridge(xml: str | None = None) -> mujoco.MjModel:
@@ -13,7 +13,7 @@ def bare_bridge(xml: str | None = None) -> mujoco.MjModel:
     gravity, no contact, no cord force, no dampers. The trolley and weight
     float free and exert nothing on the bridge."""
     model = (
-        cordforce.compile_xml(xml) if xml is not None else rig.load_model(mjcf.MODEL_PATH)
+        callback.compile_xml(xml) if xml is not None else compiled.load_model(generator.MODEL_PATH)
     )
     model.opt.gravity[:] = 0.0
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from conftest import bare_bridge
 
-from crane_mj import identify, mjcf
-from crane_mj import params as P
+from crane_mj.rig import generator, identify
+from crane_mj.rig import params as P
 
 LOAD_N = 1.0  # small: linear regime (0.8 mm of deflection)
 
@@ -77,7 +77,7 @@ def test_errors_fall_with_segments(monkeypatch: pytest.MonkeyPatch, segments: in
     monkeypatch.setattr(P, "SEGMENTS", segments)
     identify.identified.cache_clear()
     try:
-        coarse = bare_bridge(mjcf.build_xml())
+        coarse = bare_bridge(generator.build_xml())
         static, freq = _errors(coarse)
     finally:
         monkeypatch.undo()

@@ -16,8 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crane_mj import campaign as C
-from crane_mj import cli, shake, spectra
+from crane_mj import cli
+from crane_mj.campaign import core as C
+from crane_mj.rig.compiled import make_rig
+from crane_mj.seismic import shake, spectra
 
 DURATION = "2"
 STRIPES = ["--suite", "synthetic:2", "--im", "pga", "--limit-state", "strain:800",
@@ -80,7 +82,7 @@ def test_a_row_is_the_shake_of_that_record_at_that_intensity(stripes_two_workers
     with open(stripes_two_workers / C.RESULTS) as handle:
         row = next(r for r in csv.DictReader(handle) if r["record_key"] == "synthetic:1"
                    and float(r["im_g"]) == 0.6)
-    rig = shake.make_rig(variant="nonlinear")
+    rig = make_rig(variant="nonlinear")
     dt = float(rig.model.opt.timestep)
     loaded = shake.load_motion(shake.Source(synthetic=1), dt, float(DURATION))
     base = shake.base_motion(loaded.motion, "vertical", loaded.duration_s, dt, 0.6,

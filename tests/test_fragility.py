@@ -20,7 +20,7 @@ import pytest
 from scipy.optimize import approx_fprime
 from scipy.stats import norm
 
-from crane_mj import fragility as F
+from crane_mj.seismic import fragility as F
 
 THETA, BETA = 0.8, 0.4
 SIGMAS = 3.0

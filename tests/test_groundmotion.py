@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crane_mj import groundmotion as gm
+from crane_mj.seismic import groundmotion as gm
 
 G = gm.STANDARD_GRAVITY_M_S2
 

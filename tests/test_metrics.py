@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from crane_mj import metrics
-from crane_mj import params as P
+from crane_mj.paper import criteria
+from crane_mj.rig import params as P
 
 RATE_HZ = 10_000.0
 
@@ -36,7 +36,7 @@ def test_bridge_amplitude_of_damped_sine() -> None:
     amp, omega, sigma = 0.04, 2 * math.pi * 2.0, 1.5
     x = -0.0693 + _damped_trough_start(t, amp, omega, sigma)
     expected_mm = (_first_crest(amp, omega, sigma) + amp) * 1e3
-    got = metrics.bridge_first_wave_amplitude_mm(t, x)
+    got = criteria.bridge_first_wave_amplitude_mm(t, x)
     assert got == pytest.approx(expected_mm, rel=1e-6)
 
 
@@ -47,7 +47,7 @@ def test_bridge_amplitude_takes_first_wave_not_largest() -> None:
     x = -amp * (1.0 + t) * np.cos(omega * t)
     first = np.max(x[t < 0.5]) - x[0]
     assert np.max(x) - x[0] > 2 * first
-    assert metrics.bridge_first_wave_amplitude_mm(t, x) == pytest.approx(first * 1e3, rel=1e-12)
+    assert criteria.bridge_first_wave_amplitude_mm(t, x) == pytest.approx(first * 1e3, rel=1e-12)
 
 
 def test_bridge_amplitude_robust_to_ripple_and_initial_sag() -> None:
@@ -60,12 +60,12 @@ def test_bridge_amplitude_robust_to_ripple_and_initial_sag() -> None:
     ripple = 5e-6 * np.sin(2 * math.pi * 1000.0 * t) * np.exp(-t / 0.1)
     x = _damped_trough_start(t, amp, omega, sigma) + sag + ripple
     expected_mm = (_first_crest(amp, omega, sigma) + amp) * 1e3
-    assert metrics.bridge_first_wave_amplitude_mm(t, x) == pytest.approx(expected_mm, abs=6e-3)
+    assert criteria.bridge_first_wave_amplitude_mm(t, x) == pytest.approx(expected_mm, abs=6e-3)
 
 
 def test_bridge_amplitude_zero_without_rise() -> None:
     t = _time(1.0)
-    assert metrics.bridge_first_wave_amplitude_mm(t, -0.01 * t) == 0.0
+    assert criteria.bridge_first_wave_amplitude_mm(t, -0.01 * t) == 0.0
 
 
 def test_accelerometer_passband_stopband_and_zero_phase() -> None:
@@ -75,16 +75,16 @@ def test_accelerometer_passband_stopband_and_zero_phase() -> None:
     low = np.sin(2 * math.pi * 5.0 * t)
     high = np.sin(2 * math.pi * 500.0 * t)
     inner = (t > 0.5) & (t < 1.5)  # away from the start and the record's end
-    filtered_low = metrics.accelerometer(t, low)
+    filtered_low = criteria.accelerometer(t, low)
     assert np.max(np.abs(filtered_low[inner] - low[inner])) < 1e-4
-    assert np.max(np.abs(metrics.accelerometer(t, high)[inner])) < 1e-6
+    assert np.max(np.abs(criteria.accelerometer(t, high)[inner])) < 1e-6
 
 
 def test_accelerometer_sees_rest_before_release() -> None:
     """A step at release (rest before, 1 after): the zero-phase filter of the
     zero-extended record reads half the step at t = 0 and the full step later."""
     t = _time(1.0)
-    filtered = metrics.accelerometer(t, np.ones_like(t))
+    filtered = criteria.accelerometer(t, np.ones_like(t))
     assert filtered[0] == pytest.approx(0.5, abs=0.01)
     assert filtered[t > 0.2] == pytest.approx(1.0, abs=1e-6)
 
@@ -93,7 +93,7 @@ def test_accelerometer_rejects_aliasing_rate() -> None:
     """At 1 kHz the rig's 1.08 kHz contact mode aliases into the passband."""
     t = _time(1.0, rate_hz=1000.0)
     with pytest.raises(ValueError, match="aliases|alias"):
-        metrics.accelerometer(t, np.sin(t))
+        criteria.accelerometer(t, np.sin(t))
 
 
 def _half_waves(t: np.ndarray) -> np.ndarray:
@@ -106,7 +106,7 @@ def _half_waves(t: np.ndarray) -> np.ndarray:
 
 def test_amplitude_excludes_first_half_wave() -> None:
     t = _time(1.0)
-    assert metrics.amplitude_after_first_half_wave(_half_waves(t)) == pytest.approx(12.0, 1e-12)
+    assert criteria.amplitude_after_first_half_wave(_half_waves(t)) == pytest.approx(12.0, 1e-12)
 
 
 def test_amplitude_ignores_insignificant_lead_in() -> None:
@@ -114,14 +114,14 @@ def test_amplitude_ignores_insignificant_lead_in() -> None:
     t = _time(1.0)
     lead = 0.006
     a = np.where(t < lead, -0.2, _half_waves(t - lead))
-    assert metrics.amplitude_after_first_half_wave(a) == pytest.approx(12.0, 1e-12)
+    assert criteria.amplitude_after_first_half_wave(a) == pytest.approx(12.0, 1e-12)
 
 
 def test_amplitude_needs_a_second_half_wave() -> None:
     with pytest.raises(ValueError, match="never changes sign"):
-        metrics.amplitude_after_first_half_wave(np.linspace(1.0, 2.0, 50))
+        criteria.amplitude_after_first_half_wave(np.linspace(1.0, 2.0, 50))
     with pytest.raises(ValueError, match="identically zero"):
-        metrics.amplitude_after_first_half_wave(np.zeros(50))
+        criteria.amplitude_after_first_half_wave(np.zeros(50))
 
 
 def _bounce(t: np.ndarray, intervals: list[tuple[float, float]]) -> np.ndarray:
@@ -139,29 +139,29 @@ def test_bounce_first_flight_skips_lift_off_chatter() -> None:
     flight = (0.2000, 0.2600)
     landing = [(0.2610, 0.2650), (0.2660, 0.2700)]
     b = _bounce(t, hops + [flight] + landing)
-    found = metrics.separations(t, b)
+    found = criteria.separations(t, b)
     assert len(found) == 5
     assert found[2] == pytest.approx(flight, abs=1e-12)
-    assert metrics.bounce_duration_s(t, b) == pytest.approx(0.060, abs=1e-12)
-    assert metrics.total_separation_s(t, b) == pytest.approx(0.0686, abs=1e-12)
+    assert criteria.bounce_duration_s(t, b) == pytest.approx(0.060, abs=1e-12)
+    assert criteria.total_separation_s(t, b) == pytest.approx(0.0686, abs=1e-12)
 
 
 def test_bounce_resolution_one_sample_and_record_end() -> None:
     """At 1 kHz the duration is a whole number of samples; a flight still on at
     the record's end ends one sample past its last sample."""
     t = _time(1.0, rate_hz=1000.0)
-    assert metrics.bounce_duration_s(t, _bounce(t, [(0.2003, 0.2651)])) == pytest.approx(0.065)
+    assert criteria.bounce_duration_s(t, _bounce(t, [(0.2003, 0.2651)])) == pytest.approx(0.065)
     b = _bounce(t, [(0.95, 2.0)])
-    assert metrics.separations(t, b) == [pytest.approx((0.95, 1.001))]
-    assert metrics.bounce_duration_s(t, b) == pytest.approx(0.051)
+    assert criteria.separations(t, b) == [pytest.approx((0.95, 1.001))]
+    assert criteria.bounce_duration_s(t, b) == pytest.approx(0.051)
 
 
 def test_bounce_none() -> None:
     t = _time(1.0)
     b = np.zeros(t.size, dtype=bool)
-    assert metrics.separations(t, b) == []
-    assert metrics.bounce_duration_s(t, b) == 0.0
-    assert metrics.total_separation_s(t, b) == 0.0
+    assert criteria.separations(t, b) == []
+    assert criteria.bounce_duration_s(t, b) == 0.0
+    assert criteria.total_separation_s(t, b) == 0.0
 
 
 def test_criteria_on_synthetic_record() -> None:
@@ -174,7 +174,7 @@ def test_criteria_on_synthetic_record() -> None:
     trolley = np.where(t < 0.2, 30.0 * np.sin(2 * math.pi * 2.5 * t),
                        -12.0 * np.sin(2 * math.pi * 2.5 * (t - 0.2)) * np.exp(-(t - 0.2)))
     weight = 16.0 * np.cos(2 * math.pi * 2.5 * t) * np.exp(-t)
-    c = metrics.criteria(t, x, trolley, weight, _bounce(t, [(0.2, 0.26)]))
+    c = criteria.criteria(t, x, trolley, weight, _bounce(t, [(0.2, 0.26)]))
     assert set(c) == {
         "bridge_displacement_amplitude_mm",
         "trolley_acceleration_amplitude_m_s2",
@@ -220,4 +220,4 @@ def test_criteria_reject_bad_input(change, message: str) -> None:
     }
     change(data)
     with pytest.raises(ValueError, match=message):
-        metrics.criteria(**data)
+        criteria.criteria(**data)

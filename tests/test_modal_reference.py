@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 from scipy.linalg import expm, solve
 
-from crane_mj import identify, metrics, modal_reference, reference, variants
-from crane_mj import params as P
+from crane_mj.paper import criteria, modal_reference, reference
+from crane_mj.rig import identify, variants
+from crane_mj.rig import params as P
 
 EI = identify.identified().EI_N_m2
 L = P.SPAN_M
@@ -20,7 +21,7 @@ G = P.GRAVITY_M_S2
 
 
 def _criteria(r: reference.ReferenceResult) -> dict[str, float]:
-    return metrics.criteria(r.time_s, r.bridge_m, r.trolley_acc_m_s2, r.weight_acc_m_s2,
+    return criteria.criteria(r.time_s, r.bridge_m, r.trolley_acc_m_s2, r.weight_acc_m_s2,
                             r.bounce)
 
 

@@ -11,15 +11,16 @@ import pytest
 from scipy.linalg import expm, solve
 from scipy.optimize import brentq
 
-from crane_mj import cord, identify, metrics, reference, variants
-from crane_mj import params as P
+from crane_mj.paper import criteria, reference
+from crane_mj.rig import cord, identify, variants
+from crane_mj.rig import params as P
 
 G = P.GRAVITY_M_S2
 M1 = identify.identified().m1_kg
 C1 = identify.identified().c1_N_m
 M2, M3 = P.TROLLEY_MASS_KG, P.WEIGHT_MASS_KG
 CRITERIA_RATE_HZ = 10_000.0
-"""Sample rate of the criteria checks: above metrics.MIN_SAMPLE_RATE_HZ."""
+"""Sample rate of the criteria checks: above criteria.MIN_SAMPLE_RATE_HZ."""
 
 
 @cache
@@ -30,7 +31,7 @@ def _nonlinear_20khz() -> reference.ReferenceResult:
 
 def _decimated_criteria(run: reference.ReferenceResult, step: int) -> dict[str, float]:
     s = slice(None, None, step)
-    return metrics.criteria(run.time_s[s], run.bridge_m[s], run.trolley_acc_m_s2[s],
+    return criteria.criteria(run.time_s[s], run.bridge_m[s], run.trolley_acc_m_s2[s],
                             run.weight_acc_m_s2[s], run.bounce[s])
 
 
@@ -141,9 +142,9 @@ def test_linear_matches_matrix_exponential() -> None:
         (run.bridge_m, y[:, 0], 1e-4),
         (run.trolley_m, y[:, 1], 1e-4),
         (run.weight_m, y[:, 2], 1e-4),
-        (metrics.accelerometer(t, run.trolley_acc_m_s2), metrics.accelerometer(t, acc[:, 4]),
+        (criteria.accelerometer(t, run.trolley_acc_m_s2), criteria.accelerometer(t, acc[:, 4]),
          1e-4),
-        (metrics.accelerometer(t, run.weight_acc_m_s2), metrics.accelerometer(t, acc[:, 5]),
+        (criteria.accelerometer(t, run.weight_acc_m_s2), criteria.accelerometer(t, acc[:, 5]),
          1e-4),
         (run.trolley_acc_m_s2, acc[:, 4], 1e-3),
         (run.weight_acc_m_s2, acc[:, 5], 1e-3),
@@ -185,8 +186,8 @@ def test_nonlinear_trolley_bounces() -> None:
     while apart the contact force is only the arctan switch's attraction,
     between -C2/(pi k) = -3.18 N and 0."""
     run = _nonlinear_20khz()
-    start, end = next((s, e) for s, e in metrics.separations(run.time_s, run.bounce)
-                      if e - s >= metrics.MIN_SEPARATION_S)
+    start, end = next((s, e) for s, e in criteria.separations(run.time_s, run.bounce)
+                      if e - s >= criteria.MIN_SEPARATION_S)
     assert end - start > 0.05
     apart = (run.time_s >= start) & (run.time_s < end)
     limit = P.CONTACT_STIFFNESS_N_M / (math.pi * P.SWITCH_K_1_M)
@@ -207,7 +208,7 @@ def test_criteria_converged_in_tolerance(variant: str) -> None:
             reference.simulate(variant, sample_rate_hz=CRITERIA_RATE_HZ), 1)
     tight = reference.simulate(variant, sample_rate_hz=CRITERIA_RATE_HZ,
                                rtol=reference.DEFAULT_RTOL / 10, atol=reference.DEFAULT_ATOL / 10)
-    tighter = metrics.criteria(tight.time_s, tight.bridge_m, tight.trolley_acc_m_s2,
+    tighter = criteria.criteria(tight.time_s, tight.bridge_m, tight.trolley_acc_m_s2,
                                tight.weight_acc_m_s2, tight.bounce)
     for key, value in default.items():
         assert value == pytest.approx(tighter[key], rel=1e-3), key
@@ -216,9 +217,9 @@ def test_criteria_converged_in_tolerance(variant: str) -> None:
 def test_criteria_converged_in_sample_rate() -> None:
     """The same nonlinear run sampled at 5, 10 and 20 kHz gives the same
     criteria within 0.1 % (the bounce within one coarse sample): at
-    metrics.MIN_SAMPLE_RATE_HZ the channels resolve the 1.08 kHz contact mode."""
+    criteria.MIN_SAMPLE_RATE_HZ the channels resolve the 1.08 kHz contact mode."""
     run = _nonlinear_20khz()
-    assert 1.0 / (run.time_s[4] - run.time_s[0]) == pytest.approx(metrics.MIN_SAMPLE_RATE_HZ)
+    assert 1.0 / (run.time_s[4] - run.time_s[0]) == pytest.approx(criteria.MIN_SAMPLE_RATE_HZ)
     finest = _decimated_criteria(run, 1)
     for step in (2, 4):
         coarse = _decimated_criteria(run, step)

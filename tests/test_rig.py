@@ -6,14 +6,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from crane_mj import cord, cordforce, rig, simulate
-from crane_mj import params as P
-from crane_mj.errors import SimulationDivergedError
+from crane_mj.common import stepping
+from crane_mj.common.errors import SimulationDivergedError
+from crane_mj.rig import callback, compiled, cord
+from crane_mj.rig import params as P
 
 
 @pytest.fixture(scope="module")
-def drop_run() -> simulate.Run:
-    return simulate.drop(rig.make_rig(), 1.0)
+def drop_run() -> stepping.Run:
+    return stepping.drop(compiled.make_rig(), 1.0)
 
 
 def test_cord_law_sample_points() -> None:
@@ -32,7 +33,7 @@ def test_cord_law_sample_points() -> None:
 ])
 def test_callback_applies_the_law(variant: str, elongations: tuple[float, ...]) -> None:
     """The MuJoCo actuator force equals the law (on |x| for linear-geometry)."""
-    r = rig.make_rig(variant=variant)
+    r = compiled.make_rig(variant=variant)
     wz = r.model.joint("weight_z").qposadr[0]
     base = r.data.qpos[wz] + P.HELD_CORD_ELONGATION_LAW_M
     for x in elongations:
@@ -45,7 +46,7 @@ def test_callback_applies_the_law(variant: str, elongations: tuple[float, ...]) 
 
 def test_measured_contact_stiffness() -> None:
     """Static held state: contact force over penetration is C2 = 1e7 N/m within 2%."""
-    r = rig.make_rig()
+    r = compiled.make_rig()
     mujoco.mj_step(r.model, r.data, 1000)
     force = r.data.sensor("contact_force").data[0]
     penetration = -r.data.contact[0].dist
@@ -60,7 +61,7 @@ def test_bilateral_contact_stiffness() -> None:
     """Bilateral variants: the ``bilateral_contact`` equality, measured in the static
     held state, carries the trolley's load with the stiffness C2 (within 2 %), and
     pulls the trolley down when it is lifted above the touching length."""
-    r = rig.make_rig(variant="linear-geometry")  # cord law: the held state is static
+    r = compiled.make_rig(variant="linear-geometry")  # cord law: the held state is static
     mujoco.mj_step(r.model, r.data, 1000)
     eq = r.model.equality("bilateral_contact").id
     lever = r.model.tendon("trolley_bridge").id
@@ -79,7 +80,7 @@ def test_bilateral_contact_stiffness() -> None:
     assert abs(pushing) / compression == pytest.approx(P.CONTACT_STIFFNESS_N_M, rel=0.02)
     # after the release it pulls: the trolley never leaves the bridge by more than
     # the spring's stretch under that pull (measured: 8.3 N, 0.83 um)
-    run = simulate.drop(rig.make_rig(variant="linear"), 0.5)
+    run = stepping.drop(compiled.make_rig(variant="linear"), 0.5)
     pull = -float(np.min(run.contact_force))
     gap = float(np.max(run.trolley - run.bridge))
     print(f"bilateral pull {pull:.1f} N, largest gap {gap * 1e6:.2f} um")
@@ -90,8 +91,8 @@ def test_bilateral_contact_stiffness() -> None:
 def test_held_state_is_static() -> None:
     """With the hook on, nothing moves by more than 0.1 mm over 1 s, the bridge
     sits at the paper's 69.3 mm, and the zeroed accelerometers read 0."""
-    r = rig.make_rig()
-    run = simulate.run(r, 1.0)
+    r = compiled.make_rig()
+    run = stepping.run(r, 1.0)
     for name in ("bridge", "trolley", "weight"):
         drift = np.abs(getattr(run, name) - getattr(run, name)[0]).max()
         assert drift < 1e-4, name
@@ -101,18 +102,18 @@ def test_held_state_is_static() -> None:
     assert run.strain_gauge_1[-1] == pytest.approx(run.strain_gauge_2[-1], rel=0.01)
 
 
-def test_release_bounces_and_contact_never_pulls(drop_run: simulate.Run) -> None:
+def test_release_bounces_and_contact_never_pulls(drop_run: stepping.Run) -> None:
     assert drop_run.bounce.sum() > 10
     assert drop_run.contact_force.min() >= 0.0
     # while bouncing the contact carries nothing
     assert np.all(drop_run.contact_force[drop_run.bounce > 0] == 0.0)
 
 
-def test_strain_matches_beam_theory_in_held_state(drop_run: simulate.Run) -> None:
+def test_strain_matches_beam_theory_in_held_state(drop_run: stepping.Run) -> None:
     """Quarter-span bending moment of a simply supported beam under the held
     loads: M = (P/2)(L/4) + w L^2 * 3/32; strain = M (h/2) / EI, within 2%
     (the chain's large deflection shortens the lever arms slightly)."""
-    from crane_mj import identify
+    from crane_mj.rig import identify
 
     ident = identify.identified()
     load = identify.held_point_load_N(ident.held_cord_tension_N)
@@ -123,16 +124,16 @@ def test_strain_matches_beam_theory_in_held_state(drop_run: simulate.Run) -> Non
 
 
 def test_divergence_names_the_time() -> None:
-    r = rig.make_rig()
+    r = compiled.make_rig()
     r.release()
     mujoco.mj_step(r.model, r.data, 100)
     r.data.qvel[:] = 1e12
     # detected after the first step of the run: 101 steps from the release
     at = 101 * r.model.opt.timestep
     with pytest.raises(SimulationDivergedError, match=rf"diverged at t = {at:.6f} s"):
-        simulate.run(r, 0.1)
+        stepping.run(r, 0.1)
 
 
 def test_callback_is_the_installed_one() -> None:
-    rig.make_rig()
-    assert mujoco.get_mjcb_act_bias() is cordforce.act_bias
+    compiled.make_rig()
+    assert mujoco.get_mjcb_act_bias() is callback.act_bias

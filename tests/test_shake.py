@@ -14,10 +14,13 @@ import pytest
 import scipy.signal
 from rerun.chunk import RrdReader
 
-from crane_mj import cli, reference, shake, simulate, spectra
-from crane_mj import groundmotion as gm
-from crane_mj import params as P
-from crane_mj.rig import make_rig
+from crane_mj import cli
+from crane_mj.common import stepping
+from crane_mj.paper import reference
+from crane_mj.rig import params as P
+from crane_mj.rig.compiled import make_rig
+from crane_mj.seismic import groundmotion as gm
+from crane_mj.seismic import shake, spectra
 
 G = 9.81
 H = P.TIMESTEP_S  # the rig's timestep [s]
@@ -51,7 +54,7 @@ def _shake_oscillator(
     data = mujoco.MjData(model)
     data.qpos[0] = u_static
     ground = np.column_stack([np.zeros((acc_z.size, 2)), acc_z])
-    q, sensors = simulate.advance(model, data, acc_z.size, 1, ground)
+    q, sensors = stepping.advance(model, data, acc_z.size, 1, ground)
     return q[:, 0] - u_static, sensors
 
 

@@ -6,10 +6,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from crane_mj import rig, simulate
+from crane_mj.common import stepping
+from crane_mj.rig import compiled
 
 
-def _plain_loop(r: rig.Rig, samples: int, every: int) -> tuple[np.ndarray, np.ndarray]:
+def _plain_loop(r: compiled.Rig, samples: int, every: int) -> tuple[np.ndarray, np.ndarray]:
     """The definition: qpos at each sample, sensors of the step leaving it."""
     qpos, sensors = [], []
     for i in range(samples):
@@ -25,13 +26,13 @@ def _plain_loop(r: rig.Rig, samples: int, every: int) -> tuple[np.ndarray, np.nd
 def test_advance_equals_the_step_loop(monkeypatch: pytest.MonkeyPatch, every: int) -> None:
     """Bit for bit, across rollout chunk boundaries (chunks of 7 steps here),
     with the hook released (the equality's state is carried through)."""
-    monkeypatch.setattr(simulate, "CHUNK_STEPS", 7)
+    monkeypatch.setattr(stepping, "CHUNK_STEPS", 7)
     runs = []
     for use_rollout in (True, False):
-        r = rig.make_rig()
+        r = compiled.make_rig()
         r.release()
         if use_rollout:
-            runs.append(simulate.advance(r.model, r.data, 40, every))
+            runs.append(stepping.advance(r.model, r.data, 40, every))
         else:
             runs.append(_plain_loop(r, 40, every))
     for fast, plain in zip(runs[0], runs[1], strict=True):
@@ -39,8 +40,8 @@ def test_advance_equals_the_step_loop(monkeypatch: pytest.MonkeyPatch, every: in
 
 
 def test_divergence_names_the_step_time() -> None:
-    r = rig.make_rig()
+    r = compiled.make_rig()
     r.release()
     r.data.qvel[:] = 1e12
-    with pytest.raises(simulate.SimulationDivergedError, match=r"diverged at t = 0\.000200 s"):
-        simulate.advance(r.model, r.data, 10)
+    with pytest.raises(stepping.SimulationDivergedError, match=r"diverged at t = 0\.000200 s"):
+        stepping.advance(r.model, r.data, 10)

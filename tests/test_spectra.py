@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from crane_mj import spectra
+from crane_mj.seismic import spectra
 
 
 def _steady_amplitude(amp: float, omega: float, ratio: float, zeta: float) -> float:

@@ -16,8 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crane_mj import cli, metrics, table, variants
-from crane_mj import params as P
+from crane_mj import cli
+from crane_mj.paper import criteria, table
+from crane_mj.rig import params as P
+from crane_mj.rig import variants
 
 # deviation from the experiment [%], measured: bridge, trolley, weight, bounce
 MEASURED_DEVIATION_PERCENT = {
@@ -126,7 +128,7 @@ def test_drop_json_metrics_match_the_channels(tmp_path: Path) -> None:
     doc = json.loads(out["json"].read_text())
     assert set(doc["metrics"]) == set(P.CRITERIA)
     data = np.genfromtxt(out["csv"], delimiter=",", names=True)
-    again = metrics.criteria(data["time_s"], data["bridge_mm"] / 1e3, data["trolley_acc_m_s2"],
+    again = criteria.criteria(data["time_s"], data["bridge_mm"] / 1e3, data["trolley_acc_m_s2"],
                              data["weight_acc_m_s2"], data["bounce"] > 0)
     for name in P.CRITERIA:
         assert doc["metrics"][name] == pytest.approx(again[name], rel=1e-6), name

@@ -33,9 +33,9 @@ from dataclasses import dataclass, field, fields, replace
 import mujoco
 import numpy as np
 
-from crane_mj import params as P
-from crane_mj.errors import CraneError, SimulationDivergedError
-from crane_mj.rig import Rig, cord_tension
+from crane_mj.common.errors import CraneError, SimulationDivergedError
+from crane_mj.rig import params as P
+from crane_mj.rig.compiled import Rig, cord_tension
 
 CHANNELS: tuple[str, ...] = (
     "time_s",

@@ -20,9 +20,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from crane_mj.errors import CraneError
-from crane_mj.rig import Rig
-from crane_mj.simulate import Run
+from crane_mj.common.errors import CraneError
+from crane_mj.common.stepping import Run
+from crane_mj.rig.compiled import Rig
 
 SERIES: dict[str, tuple[str, ...]] = {
     "strain": ("strain_gauge_1_ue", "strain_gauge_2_ue"),

@@ -65,7 +65,7 @@ import math
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
-from crane_mj import params as P
+from crane_mj.rig import params as P
 
 RISE_FRACTION = 0.1
 """Fraction of the record's total rise the bridge's running maximum must reach

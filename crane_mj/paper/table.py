@@ -1,11 +1,11 @@
 """The paper's Table from this project's own runs, and the solvers' cross-validation.
 
 Gavrilov (2016) compares four models with the experiment by four criteria
-(``shared/spec/rig.md``). ``crane-mj table`` produces that table twice, from
+(``shared/spec/compiled.md``). ``crane-mj table`` produces that table twice, from
 the MuJoCo replica (:func:`crane_mj.simulate.drop`) and from the reference
 solver of the paper's three-mass equations (:func:`crane_mj.reference.simulate`),
 each variant from its own held state, every criterion by the one algorithm of
-:mod:`crane_mj.metrics` on a :data:`DURATION_S` record sampled at
+:mod:`crane_mj.paper.criteria` on a :data:`DURATION_S` record sampled at
 ``params.SAMPLE_RATE_HZ``. Nothing is fitted to the table: c1 (EI) and m1 come
 from the held state's statics and beam theory (``docs/identification.md``), so
 every number in it is a prediction; the published values
@@ -26,7 +26,6 @@ callback is global per process); the results do not depend on their number.
 
 from __future__ import annotations
 
-import argparse
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -37,8 +36,10 @@ from typing import Any
 
 import numpy as np
 
-from crane_mj import argtypes, metrics, outputs, variants
-from crane_mj import params as P
+from crane_mj.common import outputs
+from crane_mj.paper import criteria
+from crane_mj.rig import params as P
+from crane_mj.rig import variants
 
 DURATION_S = 3.0
 """Record length after the release [s]: the criteria are taken over it."""
@@ -81,9 +82,9 @@ class Record:
 
 def _record(source: str, variant: str, t: np.ndarray, bridge: np.ndarray, trolley: np.ndarray,
             weight: np.ndarray, bounce: np.ndarray, wall: float) -> Record:
-    crit = metrics.criteria(t, bridge, trolley, weight, bounce)
-    return Record(source, variant, t, bridge, metrics.accelerometer(t, trolley),
-                  metrics.accelerometer(t, weight), bounce, crit, wall)
+    crit = criteria.criteria(t, bridge, trolley, weight, bounce)
+    return Record(source, variant, t, bridge, criteria.accelerometer(t, trolley),
+                  criteria.accelerometer(t, weight), bounce, crit, wall)
 
 
 def run_job(job: tuple[str, str, float]) -> Record:
@@ -91,13 +92,14 @@ def run_job(job: tuple[str, str, float]) -> Record:
     source, variant, duration_s = job
     start = time.perf_counter()
     if source == "replica":
-        from crane_mj import rig, simulate
+        from crane_mj.common import stepping
+        from crane_mj.rig import compiled
 
-        run = simulate.drop(rig.make_rig(variant=variant), duration_s)
+        run = stepping.drop(compiled.make_rig(variant=variant), duration_s)
         return _record(source, variant, run.time, run.bridge, run.trolley_acc, run.weight_acc,
                        run.bounce > 0, time.perf_counter() - start)
     if source in ("reference", SHARP):
-        from crane_mj import reference
+        from crane_mj.paper import reference
 
         switch = "sharp" if source == SHARP else "arctan"
         ref = reference.simulate(variant, duration_s, switch=switch)
@@ -263,33 +265,3 @@ def plot(table: Table, path: Path) -> None:
                  f"(accelerometers {P.ACCELEROMETER_CUTOFF_HZ:g} Hz low-pass)")
     outputs.save_figure(fig, path)
     plt.close(fig)
-
-
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    """Register ``crane-mj table``."""
-    p = sub.add_parser(
-        "table", help="the paper's Table: every variant on the replica and the reference",
-        description="Run the four variants on the MuJoCo replica and on the reference "
-        "solver, apply the four criteria, compare with the published values.",
-    )
-    p.add_argument("--json", type=Path, default=None, help="write the table as JSON")
-    p.add_argument("--plot", type=Path, default=None,
-                   help="write the time histories (.png, .pdf, .svg)")
-    p.add_argument("--workers", type=argtypes.positive_int, default=None,
-                   help="worker processes (default: the number of cores)")
-    p.set_defaults(func=_cli)
-
-
-def _cli(args: argparse.Namespace) -> None:
-    outputs.check_writable(args.json, "JSON")
-    outputs.check_writable(args.plot, "plot")
-    if args.plot is not None:
-        outputs.figure_format(args.plot)
-    table = build(workers=args.workers)
-    if args.plot is not None:
-        plot(table, args.plot)
-    if args.json is not None:
-        outputs.write_json(args.json, table.document())
-    print(format_table(table))
-
-

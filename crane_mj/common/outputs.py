@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from crane_mj.errors import CraneError
+from crane_mj.common.errors import CraneError
 
 
 def check_writable(path: Path | None, what: str) -> None:

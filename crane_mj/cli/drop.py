@@ -1,37 +1,24 @@
-"""The ``crane-mj`` command line.
-
-Bad input (an unknown option value, a non-positive duration or rate, a
-missing or malformed model, an unwritable output) prints one line,
-``crane-mj: error: ...``, and exits with code 2, before anything is written.
-"""
+"""``crane-mj drop``: the hook-release test, recorded to rerun, CSV and JSON."""
 
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from crane_mj import argtypes, metrics, mjcf, outputs, variants
-from crane_mj import params as P
-from crane_mj.errors import CraneError
+from crane_mj.cli import argtypes
+from crane_mj.common import outputs
+from crane_mj.paper import criteria
+from crane_mj.rig import generator, variants
+from crane_mj.rig import params as P
 
 DEFAULT_DROP_RRD = Path("recordings") / "drop.rrd"
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error and exit code 2."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        print(f"crane-mj: error: {message}", file=sys.stderr)
-        raise SystemExit(2)
-
-
-def _add_drop(sub: argparse._SubParsersAction) -> None:
+def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("drop", help="hook-release test: release the held rig, record the channels")
-    p.add_argument("--model", type=Path, default=mjcf.MODEL_PATH, help="MJCF file of the rig")
+    p.add_argument("--model", type=Path, default=generator.MODEL_PATH, help="MJCF file of the rig")
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
     p.add_argument("--duration", type=argtypes.positive, default=3.0, help="simulated seconds")
     p.add_argument("--rate", type=argtypes.positive, default=P.SAMPLE_RATE_HZ,
@@ -41,11 +28,12 @@ def _add_drop(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--csv", type=Path, default=None, help="write the channels as CSV")
     p.add_argument("--json", type=Path, default=None, help="write a JSON summary")
     p.add_argument("--spawn", action="store_true", help="stream live to a rerun viewer")
-    p.set_defaults(func=_drop)
+    p.set_defaults(func=run)
 
 
-def _drop(args: argparse.Namespace) -> None:
-    from crane_mj import recording, rig, simulate
+def run(args: argparse.Namespace) -> None:
+    from crane_mj.common import recording, stepping
+    from crane_mj.rig import compiled
 
     rrd = args.rrd
     if rrd is None:
@@ -53,11 +41,11 @@ def _drop(args: argparse.Namespace) -> None:
         rrd = DEFAULT_DROP_RRD
     for path, what in ((rrd, "recording"), (args.csv, "CSV"), (args.json, "JSON")):
         outputs.check_writable(path, what)
-    the_rig = rig.make_rig(args.model, args.variant)
+    the_rig = compiled.make_rig(args.model, args.variant)
     step_rate = 1.0 / the_rig.model.opt.timestep
-    every = simulate.steps_per_sample(the_rig.model.opt.timestep, args.rate)
-    full = simulate.drop(the_rig, args.duration, step_rate)
-    criteria = metrics.criteria(full.time, full.bridge, full.trolley_acc, full.weight_acc,
+    every = stepping.steps_per_sample(the_rig.model.opt.timestep, args.rate)
+    full = stepping.drop(the_rig, args.duration, step_rate)
+    four = criteria.criteria(full.time, full.bridge, full.trolley_acc, full.weight_acc,
                                 full.bounce > 0)
     run = full.every(every)
     columns = run.columns()
@@ -73,7 +61,7 @@ def _drop(args: argparse.Namespace) -> None:
     off = full.bounce > 0
     summary["bounce_s"] = float(off.sum() / step_rate)
     summary["first_liftoff_s"] = float(full.time[np.argmax(off)]) if off.any() else float("nan")
-    summary["metrics"] = criteria
+    summary["metrics"] = four
     recording.record(the_rig, run, rrd, spawn=args.spawn)
     if args.csv:
         outputs.write_csv(args.csv, columns)
@@ -103,44 +91,3 @@ def _print_drop(summary: dict, rrd: Path) -> None:
           f"{m['bounce_duration_s']:.4f} s (experiment "
           + ", ".join(f"{v:g}" for v in P.PUBLISHED_EXPERIMENT.values()) + ")")
     print(f"  recording: {rrd}")
-
-
-def _add_params(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("params", help="every parameter of the rig with its unit and source")
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=_params)
-
-
-def _params(args: argparse.Namespace) -> None:
-    rows = P.registry()
-    if args.json:
-        print(json.dumps({r.key: {"value": r.value, "unit": r.unit, "source": r.source,
-                                  "note": r.note} for r in rows}, indent=2))
-        return
-    for r in rows:
-        print(f"{r.key:32s} {r.value:<14.6g} {r.unit:8s} {r.source:11s} {r.note}")
-
-
-def _commands() -> list:
-    from crane_mj import campaign, shake, table
-
-    return [_add_drop, _add_params, shake.add_parser, table.add_parser, campaign.add_parser]
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``crane-mj``."""
-    parser = _Parser(prog="crane-mj", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for add in _commands():
-        add(sub)
-    args = parser.parse_args(argv)
-    try:
-        args.func(args)
-    except CraneError as exc:
-        print(f"crane-mj: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

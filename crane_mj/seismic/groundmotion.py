@@ -39,7 +39,7 @@ import scipy.linalg
 import scipy.signal
 from scipy.integrate import cumulative_trapezoid
 
-from crane_mj.spectra import EC8_VERTICAL_TABLE
+from crane_mj.seismic.spectra import EC8_VERTICAL_TABLE
 
 STANDARD_GRAVITY_M_S2 = 9.80665
 """Standard gravity g_n [m/s^2] (3rd CGPM, 1901): converts records in g to m/s^2."""

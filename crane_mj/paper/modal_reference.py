@@ -1,6 +1,6 @@
 """The paper's three-mass equations with a distributed bridge (modal expansion).
 
-:mod:`crane_mj.reference` lumps the bridge at midspan (stiffness c1 = 48 EI/L^3,
+:mod:`crane_mj.paper.reference` lumps the bridge at midspan (stiffness c1 = 48 EI/L^3,
 modal mass m1 = 17/35 m_b). This module keeps the trolley, the weight, the
 force laws, the arctan switches, the dampers and the paper's initial
 conditions of that reference, and replaces the lumped bridge by a uniform
@@ -24,7 +24,7 @@ shapes are orthogonal in mass and stiffness, so M and K are diagonal):
 - a midspan force F [N] (up positive) enters as F s_n.
 
 With the contact penetration p = X1 - X2, N(p), the cord elongation
-e = X2 - X3, T(e), exactly as in :mod:`crane_mj.reference`:
+e = X2 - X3, T(e), exactly as in :mod:`crane_mj.paper.reference`:
 
     (m_b/2) q_n'' = -k_n q_n - m_b g 2/(n pi) + s_n F_mid
     F_mid        = -N - mu X1' - mu (X1' - X2')
@@ -35,7 +35,7 @@ i.e. the damper mu to ground acts on the midspan velocity and the damper mu
 between trolley and bridge on the midspan's relative velocity, as in the lumped
 model (and as the replica's ``damper_ground`` and ``trolley_bridge`` tendons).
 EI is :func:`crane_mj.identify.identified`'s ``EI_N_m2``, the one value the
-lumped c1 comes from; m_b, L, m2, m3, mu and g are :mod:`crane_mj.params`'.
+lumped c1 comes from; m_b, L, m2, m3, mu and g are :mod:`crane_mj.rig.params`'.
 
 K = 1 is NOT the lumped model: its modal mass is m_b/2 (lumped: 17/35 m_b,
 Rayleigh's static-shape estimate), its midspan stiffness pi^4/2 EI/L^3 = 48.7
@@ -88,8 +88,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from crane_mj import identify, reference
-from crane_mj import params as P
+from crane_mj.paper import reference
+from crane_mj.rig import identify
+from crane_mj.rig import params as P
 
 DEFAULT_MODES = 8
 """Default number K of symmetric modes (n = 1, 3, ..., 15). See

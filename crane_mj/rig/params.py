@@ -4,7 +4,7 @@ This module is the one place that holds a number of the rig. Three sources:
 
 - ``paper``: published in Gavrilov (2016), restated in ``shared/spec/rig.md``;
 - ``identified``: derived from published numbers by a documented computation
-  (see :mod:`crane_mj.identify` and ``docs/identification.md``);
+  (see :mod:`crane_mj.rig.identify` and ``docs/identification.md``);
 - ``chosen``: a modelling choice of this project, justified by a test or a
   benchmark named in its note.
 
@@ -55,7 +55,7 @@ CRITERIA: tuple[str, ...] = (
     "weight_acceleration_amplitude_m_s2",
     "bounce_duration_s",
 )
-"""Names of the paper's four comparison criteria (:mod:`crane_mj.metrics`), in
+"""Names of the paper's four comparison criteria (:mod:`crane_mj.paper.criteria`), in
 the units their names say."""
 PUBLISHED_EXPERIMENT: dict[str, float] = dict(zip(CRITERIA, (86.3, 17.8, 18.8, 0.060), strict=True))
 """The paper's Table: the rig's measured criteria. Used to fit nothing: every
@@ -118,7 +118,7 @@ class Parameter:
 
 def registry() -> list[Parameter]:
     """All parameters of the rig, identified ones evaluated now."""
-    from crane_mj import identify
+    from crane_mj.rig import identify
 
     ident = identify.identified()
     p = Parameter
@@ -153,7 +153,7 @@ def registry() -> list[Parameter]:
         p("timestep_s", TIMESTEP_S, "s", "chosen", "benchmarks/timestep_convergence.py"),
         p("sample_rate_Hz", SAMPLE_RATE_HZ, "Hz", "chosen", "recording rate"),
         p("accelerometer_cutoff_Hz", ACCELEROMETER_CUTOFF_HZ, "Hz", "chosen",
-          "accelerometer bandwidth, crane_mj.metrics"),
+          "accelerometer bandwidth, crane_mj.paper.criteria"),
         p("cord_rest_length_m", CORD_REST_LENGTH_M, "m", "chosen", "geometry only"),
         p("wheel_radius_m", WHEEL_RADIUS_M, "m", "chosen", "geometry only"),
     ]

@@ -21,12 +21,12 @@ onto that grid and held over each step at its value at the step's start, the
 instant at which MuJoCo evaluates the step's forces. Sample i of the Run and
 of the ground channels of :class:`ShakeResult` describes the state at its
 time stamp t_i; its accelerations are the mean over the step leaving t_i
-(:mod:`crane_mj.simulate`), under the ground acceleration a_g(t_i) held there.
+(:mod:`crane_mj.common.stepping`), under the ground acceleration a_g(t_i) held there.
 
 Integrator. MuJoCo's ``discrete`` integrator is, for the springs in its
 implicit metric (the bridge's hinges), backward Euler (``tests/test_shake.py``
 checks the recursion to rounding on an oscillator); the cord goes through the
-cord-law callback and is integrated explicitly (:mod:`crane_mj.cordforce`).
+cord-law callback and is integrated explicitly (:mod:`crane_mj.rig.callback`).
 Backward Euler adds a numerical damping ratio of about omega h / 2 to the
 share of a mode's energy held in those springs. At the rig's 0.2 ms step the
 linear rig's steady resonance at its first mode (1.96 Hz) is measured 2 % low
@@ -54,7 +54,6 @@ micrometres over 2 s).
 
 from __future__ import annotations
 
-import argparse
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -63,10 +62,12 @@ from typing import Any
 import numpy as np
 from scipy.linalg import eigh
 
-from crane_mj import argtypes, metrics, outputs, reference, simulate, spectra, variants
-from crane_mj import groundmotion as gm
-from crane_mj.errors import CraneError
-from crane_mj.rig import Rig, make_rig
+from crane_mj.common import outputs, stepping
+from crane_mj.common.errors import CraneError
+from crane_mj.paper import criteria, reference
+from crane_mj.rig.compiled import Rig
+from crane_mj.seismic import groundmotion as gm
+from crane_mj.seismic import spectra
 
 COMPONENTS: tuple[str, ...] = ("vertical", "horizontal", "both")
 """Directions the base can move in: z, x along the bridge, or both at once."""
@@ -347,7 +348,7 @@ class ShakeResult:
     ``run.qpos`` times, n x 3 [m]. ``base``: the motion.
     """
 
-    run: simulate.Run
+    run: stepping.Run
     base: BaseMotion
     ground_x_m_s2: np.ndarray
     ground_z_m_s2: np.ndarray
@@ -367,7 +368,7 @@ def shake(rig: Rig, base: BaseMotion) -> ShakeResult:
     try:
         model.opt.timestep = base.dt_s
         rig.reset_hanging()
-        run = simulate.run(rig, base.duration_s, 1.0 / base.dt_s, ground)
+        run = stepping.run(rig, base.duration_s, 1.0 / base.dt_s, ground)
     finally:
         model.opt.timestep = nominal_timestep
     return ShakeResult(run, base, ax, az, base.displacement_m())
@@ -455,10 +456,10 @@ def modal_estimate(acc_m_s2: np.ndarray, dt_s: float) -> ModalEstimate:
 
 def _intervals(time_s: np.ndarray, flag: np.ndarray) -> list[tuple[float, float]]:
     """Maximal runs of ``flag`` (start [s], end [s]), as :func:`metrics.separations`."""
-    return metrics.separations(time_s, np.asarray(flag, dtype=bool))
+    return criteria.separations(time_s, np.asarray(flag, dtype=bool))
 
 
-def cord_angle_deg(rig: Rig, run: simulate.Run) -> np.ndarray:
+def cord_angle_deg(rig: Rig, run: stepping.Run) -> np.ndarray:
     """Angle of the cord from the vertical at each sample [deg].
 
     From the cord's end sites: the trolley slides vertically only, the weight
@@ -505,8 +506,8 @@ def summary(rig: Rig, result: ShakeResult) -> dict[str, Any]:
     gap = run.trolley - run.bridge
     uplifts = _intervals(run.time, run.bounce > 0)
     slacks = _intervals(run.time, run.cord_tension <= 0.0)
-    trolley_acc = metrics.accelerometer(run.time, run.trolley_acc)
-    weight_acc = metrics.accelerometer(run.time, run.weight_acc)
+    trolley_acc = criteria.accelerometer(run.time, run.trolley_acc)
+    weight_acc = criteria.accelerometer(run.time, run.weight_acc)
     out: dict[str, Any] = {
         "record": base.name,
         "pga_g": base.pga_g,
@@ -562,7 +563,7 @@ def record(rig: Rig, result: ShakeResult, path: Path) -> None:
     step; a 30 s record at every step would be about 70 MB); the summary's
     peaks come from every step.
     """
-    from crane_mj import recording
+    from crane_mj.common import recording
 
     k = max(1, round(1.0 / (RECORDING_RATE_HZ * result.base.dt_s)))
     ground = {"ground_acc_z_m_s2": result.ground_z_m_s2[::k]}
@@ -628,7 +629,7 @@ def plot(result: ShakeResult, path: Path) -> None:
     ax_force.set(ylabel="cord tension [N] (black)")
     ax_disp.legend(loc="upper right")
     for acc, label in ((run.trolley_acc, "trolley"), (run.weight_acc, "weight")):
-        ax_acc.plot(run.time, metrics.accelerometer(run.time, acc), lw=0.7, label=label)
+        ax_acc.plot(run.time, criteria.accelerometer(run.time, acc), lw=0.7, label=label)
     for a, b in _intervals(run.time, run.bounce > 0):
         for ax in (ax_disp, ax_acc):
             ax.axvspan(a, b, color="tab:red", alpha=0.25, lw=0)
@@ -637,83 +638,3 @@ def plot(result: ShakeResult, path: Path) -> None:
     ax_acc.legend(loc="upper right")
     outputs.save_figure(fig, path)
     plt.close(fig)
-
-
-# --- command line ----------------------------------------------------------------
-
-
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    """Register ``crane-mj shake``."""
-    p = sub.add_parser(
-        "shake", help="shake-table test: move the rig's base with a ground motion",
-        description="Shake the rig from its hanging equilibrium with a ground acceleration "
-        "record, a FEMA P695 component, a Kanai-Tajimi synthetic or a sine.",
-    )
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--record", type=Path, metavar="PATH",
-                     help="PEER NGA .AT2 or two-column CSV record")
-    src.add_argument("--fema", metavar="NAME_OR_INDEX",
-                     help="FEMA P695 component (far-field index 0-43, or a name such as "
-                     "NORTHR/MUL009); needs crane_mj[records]")
-    src.add_argument("--synthetic", type=argtypes.non_negative_int, metavar="SEED",
-                     help="Kanai-Tajimi synthetic with this seed")
-    src.add_argument("--sine", type=argtypes.positive, metavar="HZ", help="sine of this frequency")
-    scale = p.add_mutually_exclusive_group()
-    scale.add_argument("--pga", type=argtypes.positive, metavar="G",
-                       help="scale to this peak ground acceleration [g] (records driving the "
-                       f"vertical get {gm.VERTICAL_TO_HORIZONTAL:g} of it); default: records "
-                       f"as recorded, sine and synthetic {DEFAULT_GENERATED_PGA_G:g} g")
-    scale.add_argument("--intensity", type=int, choices=sorted(gm.SNIP_INTENSITY_PGA_G),
-                       help="SNiP II-7-81* intensity: PGA 0.1, 0.2, 0.4 g")
-    p.add_argument("--component", choices=COMPONENTS, default="vertical",
-                   help="direction(s) the base moves in (default vertical)")
-    p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
-    p.add_argument("--duration", type=argtypes.positive, default=None,
-                   help=f"simulated seconds (default: the motion's length + "
-                   f"{FREE_VIBRATION_S:g} s of free vibration); a sine or synthetic lasts "
-                   f"--duration, else {SINE_DURATION_S:g} s or {SYNTHETIC_DURATION_S:g} s")
-    p.add_argument("--rrd", type=Path, default=None, help="write a rerun recording")
-    p.add_argument("--json", type=Path, default=None, help="write the JSON summary")
-    p.add_argument("--plot", type=Path, default=None, help="write a figure (.png, .pdf, .svg)")
-    p.set_defaults(func=_cli)
-
-
-def _cli(args: argparse.Namespace) -> None:
-    for path, what in ((args.rrd, "recording"), (args.json, "JSON"), (args.plot, "plot")):
-        outputs.check_writable(path, what)
-    if args.plot is not None:
-        outputs.figure_format(args.plot)
-    the_rig = make_rig(variant=args.variant)
-    dt = float(the_rig.model.opt.timestep)
-    source = Source(args.record, args.fema, args.synthetic, args.sine)
-    loaded = load_motion(source, dt, args.duration)
-    pga = args.pga if args.intensity is None else gm.SNIP_INTENSITY_PGA_G[args.intensity]
-    base = base_motion(loaded.motion, args.component, loaded.duration_s, dt,
-                       loaded.pga_g if pga is None else pga, loaded.vertical_ratio, loaded.baseline)
-    result = shake(the_rig, base)
-    doc = summary(the_rig, result)
-    if args.rrd is not None:
-        record(the_rig, result, args.rrd)
-    if args.plot is not None:
-        plot(result, args.plot)
-    if args.json is not None:
-        outputs.write_json(args.json, doc)
-    _print(doc, args)
-
-
-def _print(doc: dict[str, Any], args: argparse.Namespace) -> None:
-    d = doc
-    print(f"shake {d['record']} ({d['component']}, PGA {d['pga_g']:.3f} g), variant "
-          f"{d['variant']}: {d['duration_s']:.2f} s simulated in {d['wall_time_s']:.2f} s")
-    print(f"  bridge {d['peak_bridge_mm']:.1f} mm from unloaded ({d['peak_bridge_dynamic_mm']:.2f} "
-          f"mm dynamic), strain {d['peak_strain_ue']:.0f} ue, trolley acc "
-          f"{d['peak_trolley_acc_m_s2']:.2f} m/s2, weight acc {d['peak_weight_acc_m_s2']:.2f} m/s2")
-    print(f"  uplift {d['uplift_count']}x, {d['uplift_total_s']:.3f} s, max "
-          f"{d['max_uplift_mm']:.2f} mm; cord slack {d['slack_count']}x, peak "
-          f"{d['peak_cord_tension_n']:.1f} N; swing {d['weight_swing_deg']:.2f} deg")
-    if d.get("rsa_peak_bridge_mm") is not None:
-        print(f"  response spectrum (CQC) {d['rsa_peak_bridge_mm']:.2f} mm vs time history "
-              f"{d['peak_bridge_dynamic_mm']:.2f} mm")
-    for path in (args.json, args.plot, args.rrd):
-        if path is not None:
-            print(f"  wrote {path}")

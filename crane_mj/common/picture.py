@@ -1,6 +1,6 @@
 """The README's picture of the rig: side view from the model, and a drop test.
 
-``python -m crane_mj.picture docs/rig.png`` draws the MJCF's bridge segments,
+``python -m crane_mj.common.picture docs/compiled.png`` draws the MJCF's bridge segments,
 supports, guide ropes, trolley, cord and weight (x-z plane, mm) in the held
 state and at the top of the first bounce, beside the drop test's bridge
 displacement and bounce channel.
@@ -19,7 +19,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from crane_mj import rig, simulate  # noqa: E402
+from crane_mj.common import stepping  # noqa: E402
+from crane_mj.rig import compiled
 
 
 def _draw(ax: plt.Axes, model: mujoco.MjModel, qpos: np.ndarray, alpha: float, label: str) -> None:
@@ -58,8 +59,8 @@ def _draw(ax: plt.Axes, model: mujoco.MjModel, qpos: np.ndarray, alpha: float, l
 
 def draw(path: Path) -> None:
     """Write the picture to ``path``."""
-    the_rig = rig.make_rig()
-    run = simulate.drop(the_rig, 1.5)
+    the_rig = compiled.make_rig()
+    run = stepping.drop(the_rig, 1.5)
     top = int(np.argmax(run.trolley))
     fig, (ax, ts) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [3, 2]})
     _draw(ax, the_rig.model, run.qpos[0], 1.0, "held (hook on)")
@@ -83,4 +84,4 @@ def draw(path: Path) -> None:
 
 
 if __name__ == "__main__":
-    draw(Path(sys.argv[1] if len(sys.argv) > 1 else "docs/rig.png"))
+    draw(Path(sys.argv[1] if len(sys.argv) > 1 else "docs/compiled.png"))

@@ -22,8 +22,8 @@ from functools import cache
 
 import numpy as np
 
-from crane_mj import cord
-from crane_mj import params as P
+from crane_mj.rig import cord
+from crane_mj.rig import params as P
 
 
 @dataclass(frozen=True)

@@ -14,10 +14,10 @@ down), the cord elongation e = X2 - X3 and the cord tension T(e) [N]
 
 c1 [N/m] and m1 [kg] are the identified bridge stiffness and modal mass
 (:func:`crane_mj.identify.identified`); m2, m3, mu = 5 kg/s and g come from
-:mod:`crane_mj.params`. The three dampers act always, whether or not the
+:mod:`crane_mj.rig.params`. The three dampers act always, whether or not the
 contact or the cord is engaged, as in the paper.
 
-Force laws per variant (:mod:`crane_mj.variants`):
+Force laws per variant (:mod:`crane_mj.rig.variants`):
 
 - bilateral contact: N = C2 p, C2 = 1e7 N/m;
 - one-sided contact: the paper's arctan switch on the stiffness,
@@ -65,8 +65,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.linalg import eigh
 
-from crane_mj import cord, identify, variants
-from crane_mj import params as P
+from crane_mj.rig import cord, identify, variants
+from crane_mj.rig import params as P
 
 DEFAULT_RTOL = 1e-6
 """Default relative tolerance of the Radau solver. Justified by

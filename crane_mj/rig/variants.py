@@ -3,12 +3,12 @@
 Gavrilov (2016) compares four variants of one three-mass model (see
 ``shared/spec/rig.md``, "The lumped model"). They differ in two independent
 choices, held here so that every solver (the lumped reference of
-:mod:`crane_mj.reference`, the MuJoCo replica) reads them from one place:
+:mod:`crane_mj.paper.reference`, the MuJoCo replica) reads them from one place:
 
 - ``one_sided_contact``: the trolley-bridge contact pushes only (the paper's
   "geometric nonlinearity"); otherwise it is a bilateral spring of C2;
 - ``cord_law``: the cord follows the stiffness law of Eq. 1
-  (:mod:`crane_mj.cord`, the "physical nonlinearity"); otherwise it is the
+  (:mod:`crane_mj.rig.cord`, the "physical nonlinearity"); otherwise it is the
   equivalent linear spring of 0.68 N/mm.
 
 A one-sided contact goes with a one-sided cord (the cord law is zero when
@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from crane_mj import params as P
+from crane_mj.rig import params as P
 
 VARIANTS: tuple[str, ...] = ("nonlinear", "linear-geometry", "linear-stiffness", "linear")
 """Names of the paper's models 4, 2, 3 and 1, in that order."""

@@ -3,7 +3,7 @@
 The actuator's transmission is the ``cord`` tendon, so its bias is a force
 along the cord: MuJoCo maps it to the joints through the tendon's moment arms.
 The callback reads everything from the model's ``actuator_biasprm`` (written by
-:mod:`crane_mj.mjcf` from :mod:`crane_mj.params`):
+:mod:`crane_mj.rig.generator` from :mod:`crane_mj.rig.params`):
 
     biasprm = [rest length L0 [m], mode, a [N/m], b [N/m], c [1/m], d [m], C3 [N/m],
                k [N/m]]

@@ -1,6 +1,6 @@
 """The rig as a compiled MuJoCo model, with one of the paper's four variants applied.
 
-The variants differ only in two switches (:mod:`crane_mj.variants`):
+The variants differ only in two switches (:mod:`crane_mj.rig.variants`):
 
 - contact: one-sided, the MuJoCo contact pair ``trolley_contact`` (C2 in
   compression, nothing when the trolley lifts off); or bilateral, the contact
@@ -9,7 +9,7 @@ The variants differ only in two switches (:mod:`crane_mj.variants`):
   pulls as it pushes, so the trolley cannot lift off);
 - cord: through the ``cord_law`` actuator's callback, always: the law (with
   slack, or on |x| for the bilateral variant) or the linear 680 N/m
-  (one-sided, or bilateral); see :mod:`crane_mj.cordforce`.
+  (one-sided, or bilateral); see :mod:`crane_mj.rig.callback`.
 
 Initial state at release (the paper's initial conditions): the bridge and the
 trolley in the held state measured on the rig (69.3 mm, static with the cord
@@ -27,18 +27,18 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from crane_mj import cord, cordforce, mjcf, variants
-from crane_mj import params as P
-from crane_mj.errors import CraneError
+from crane_mj.common.errors import CraneError
+from crane_mj.rig import callback, cord, generator, variants
+from crane_mj.rig import params as P
 
 
-def load_model(path: Path | str = mjcf.MODEL_PATH) -> mujoco.MjModel:
+def load_model(path: Path | str = generator.MODEL_PATH) -> mujoco.MjModel:
     """Compile an MJCF file; a missing or malformed file is a one-line CraneError."""
     path = Path(path)
     if not path.is_file():
         raise CraneError(f"{path}: model file not found")
     try:
-        with cordforce.suspended():
+        with callback.suspended():
             model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as exc:
         detail = " ".join(str(exc).split())
@@ -121,8 +121,8 @@ def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
     """Set the model's contact and cord switches for ``variant`` (in place)."""
     cord_id = model.tendon("cord").id
     act_id = model.actuator("cord_law").id
-    modes = {(True, True): cordforce.MODE_SLACK, (True, False): cordforce.MODE_ABSOLUTE,
-             (False, True): cordforce.MODE_LINEAR_SLACK, (False, False): cordforce.MODE_LINEAR_BOTH}
+    modes = {(True, True): callback.MODE_SLACK, (True, False): callback.MODE_ABSOLUTE,
+             (False, True): callback.MODE_LINEAR_SLACK, (False, False): callback.MODE_LINEAR_BOTH}
     model.actuator_biasprm[act_id, 1] = modes[variant.cord_law, variant.one_sided_contact]
     model.tendon_stiffness[cord_id] = 0.0
     contact_bit = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
@@ -133,7 +133,7 @@ def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
     model.eq_active0[model.equality("bilateral_contact").id] = not variant.one_sided_contact
 
 
-def make_rig(path: Path | str = mjcf.MODEL_PATH, variant: str = "nonlinear") -> Rig:
+def make_rig(path: Path | str = generator.MODEL_PATH, variant: str = "nonlinear") -> Rig:
     """Load the rig, apply the variant, install the cord callback, reset to held."""
     try:
         chosen = variants.get(variant)
@@ -141,7 +141,7 @@ def make_rig(path: Path | str = mjcf.MODEL_PATH, variant: str = "nonlinear") -> 
         raise CraneError(str(exc)) from None
     model = load_model(path)
     apply_variant(model, chosen)
-    cordforce.install()
+    callback.install()
     rig = Rig(model, mujoco.MjData(model), chosen, -float(model.opt.gravity[2]))
     rig.reset_held()
     return rig

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from crane_mj import params as P
+from crane_mj.rig import params as P
 
 
 def stiffness(x: np.ndarray | float) -> np.ndarray:

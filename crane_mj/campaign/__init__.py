@@ -1,0 +1,1 @@
+"""Campaigns: many shakes over record suites and intensities, journalled, fitted to fragilities."""

@@ -1,0 +1,3 @@
+from crane_mj.cli import main
+
+raise SystemExit(main())

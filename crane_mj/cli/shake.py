@@ -1,0 +1,91 @@
+"""``crane-mj shake``: a shake-table test of the rig from its hanging equilibrium."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from crane_mj.cli import argtypes
+from crane_mj.common import outputs
+from crane_mj.rig import variants
+from crane_mj.rig.compiled import make_rig
+from crane_mj.seismic import groundmotion as gm
+from crane_mj.seismic import shake as S
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``crane-mj shake``."""
+    p = sub.add_parser(
+        "shake", help="shake-table test: move the rig's base with a ground motion",
+        description="Shake the rig from its hanging equilibrium with a ground acceleration "
+        "record, a FEMA P695 component, a Kanai-Tajimi synthetic or a sine.",
+    )
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--record", type=Path, metavar="PATH",
+                     help="PEER NGA .AT2 or two-column CSV record")
+    src.add_argument("--fema", metavar="NAME_OR_INDEX",
+                     help="FEMA P695 component (far-field index 0-43, or a name such as "
+                     "NORTHR/MUL009); needs crane_mj[records]")
+    src.add_argument("--synthetic", type=argtypes.non_negative_int, metavar="SEED",
+                     help="Kanai-Tajimi synthetic with this seed")
+    src.add_argument("--sine", type=argtypes.positive, metavar="HZ", help="sine of this frequency")
+    scale = p.add_mutually_exclusive_group()
+    scale.add_argument("--pga", type=argtypes.positive, metavar="G",
+                       help="scale to this peak ground acceleration [g] (records driving the "
+                       f"vertical get {gm.VERTICAL_TO_HORIZONTAL:g} of it); default: records "
+                       f"as recorded, sine and synthetic {S.DEFAULT_GENERATED_PGA_G:g} g")
+    scale.add_argument("--intensity", type=int, choices=sorted(gm.SNIP_INTENSITY_PGA_G),
+                       help="SNiP II-7-81* intensity: PGA 0.1, 0.2, 0.4 g")
+    p.add_argument("--component", choices=S.COMPONENTS, default="vertical",
+                   help="direction(s) the base moves in (default vertical)")
+    p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
+    p.add_argument("--duration", type=argtypes.positive, default=None,
+                   help=f"simulated seconds (default: the motion's length + "
+                   f"{S.FREE_VIBRATION_S:g} s of free vibration); a sine or synthetic lasts "
+                   f"--duration, else {S.SINE_DURATION_S:g} s or {S.SYNTHETIC_DURATION_S:g} s")
+    p.add_argument("--rrd", type=Path, default=None, help="write a rerun recording")
+    p.add_argument("--json", type=Path, default=None, help="write the JSON summary")
+    p.add_argument("--plot", type=Path, default=None, help="write a figure (.png, .pdf, .svg)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> None:
+    for path, what in ((args.rrd, "recording"), (args.json, "JSON"), (args.plot, "plot")):
+        outputs.check_writable(path, what)
+    if args.plot is not None:
+        outputs.figure_format(args.plot)
+    the_rig = make_rig(variant=args.variant)
+    dt = float(the_rig.model.opt.timestep)
+    source = S.Source(args.record, args.fema, args.synthetic, args.sine)
+    loaded = S.load_motion(source, dt, args.duration)
+    pga = args.pga if args.intensity is None else gm.SNIP_INTENSITY_PGA_G[args.intensity]
+    base = S.base_motion(loaded.motion, args.component, loaded.duration_s, dt,
+                       loaded.pga_g if pga is None else pga, loaded.vertical_ratio, loaded.baseline)
+    result = S.shake(the_rig, base)
+    doc = S.summary(the_rig, result)
+    if args.rrd is not None:
+        S.record(the_rig, result, args.rrd)
+    if args.plot is not None:
+        S.plot(result, args.plot)
+    if args.json is not None:
+        outputs.write_json(args.json, doc)
+    _print(doc, args)
+
+
+def _print(doc: dict[str, Any], args: argparse.Namespace) -> None:
+    d = doc
+    print(f"shake {d['record']} ({d['component']}, PGA {d['pga_g']:.3f} g), variant "
+          f"{d['variant']}: {d['duration_s']:.2f} s simulated in {d['wall_time_s']:.2f} s")
+    print(f"  bridge {d['peak_bridge_mm']:.1f} mm from unloaded ({d['peak_bridge_dynamic_mm']:.2f} "
+          f"mm dynamic), strain {d['peak_strain_ue']:.0f} ue, trolley acc "
+          f"{d['peak_trolley_acc_m_s2']:.2f} m/s2, weight acc {d['peak_weight_acc_m_s2']:.2f} m/s2")
+    print(f"  uplift {d['uplift_count']}x, {d['uplift_total_s']:.3f} s, max "
+          f"{d['max_uplift_mm']:.2f} mm; cord slack {d['slack_count']}x, peak "
+          f"{d['peak_cord_tension_n']:.1f} N; swing {d['weight_swing_deg']:.2f} deg")
+    if d.get("rsa_peak_bridge_mm") is not None:
+        print(f"  response spectrum (CQC) {d['rsa_peak_bridge_mm']:.2f} mm vs time history "
+              f"{d['peak_bridge_dynamic_mm']:.2f} mm")
+    for path in (args.json, args.plot, args.rrd):
+        if path is not None:
+            print(f"  wrote {path}")

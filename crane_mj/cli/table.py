@@ -1,0 +1,40 @@
+"""``crane-mj table``: the paper's Table from the replica and the reference solver."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from crane_mj.cli import argtypes
+from crane_mj.common import outputs
+from crane_mj.paper import table as T
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``crane-mj table``."""
+    p = sub.add_parser(
+        "table", help="the paper's Table: every variant on the replica and the reference",
+        description="Run the four variants on the MuJoCo replica and on the reference "
+        "solver, apply the four criteria, compare with the published values.",
+    )
+    p.add_argument("--json", type=Path, default=None, help="write the table as JSON")
+    p.add_argument("--plot", type=Path, default=None,
+                   help="write the time histories (.png, .pdf, .svg)")
+    p.add_argument("--workers", type=argtypes.positive_int, default=None,
+                   help="worker processes (default: the number of cores)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> None:
+    outputs.check_writable(args.json, "JSON")
+    outputs.check_writable(args.plot, "plot")
+    if args.plot is not None:
+        outputs.figure_format(args.plot)
+    table = T.build(workers=args.workers)
+    if args.plot is not None:
+        T.plot(table, args.plot)
+    if args.json is not None:
+        outputs.write_json(args.json, table.document())
+    print(T.format_table(table))
+
+

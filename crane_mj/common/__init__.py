@@ -1,0 +1,1 @@
+"""Shared edges: simulation stepping, recording, pictures, output files, errors."""

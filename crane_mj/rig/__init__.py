@@ -1,0 +1,1 @@
+"""The rig model: parameters, identification, cord law, variants, MJCF, callback, compiled rig."""

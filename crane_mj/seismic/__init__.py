@@ -1,0 +1,1 @@
+"""Seismic input and response: ground motions, spectra, shake tests, fragility."""
