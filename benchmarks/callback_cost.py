@@ -37,7 +37,8 @@ REPEATS = 7
 
 def time_steps(r: compiled.Rig, steps: int = STEPS, repeats: int = REPEATS) -> tuple[float, int]:
     """Best wall time per step [s] of ``steps`` steps from the hanging state, and the
-    number of active contacts at the end (a check that the work per step is alike)."""
+    number of active contacts at the end (a check that the work per step is alike).
+    """
     best = float("inf")
     for _ in range(repeats):
         r.reset_hanging()

@@ -64,7 +64,8 @@ def measure(workers: int) -> tuple[float, float, dict]:
 
 def machine_limit(workers: int) -> float:
     """Simulated s per wall s of the same runs as bare ``C.run_one`` calls over a
-    plain pool of ``workers`` processes (warmed before the clock starts)."""
+    plain pool of ``workers`` processes (warmed before the clock starts).
+    """
     campaign = _campaign()
     specs = [campaign.spec(r, level) for r in campaign.records for level in LEVELS]
     with ProcessPoolExecutor(workers, mp_context=get_context("forkserver")) as pool:

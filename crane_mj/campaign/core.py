@@ -142,7 +142,8 @@ shake's wall time (the only column that is not a function of the inputs)."""
 @dataclass(frozen=True)
 class LimitState:
     """A limit state on a shake's summary: ``kind`` uplift, slack or strain;
-    ``threshold`` in mm (uplift) or microstrain (strain), 0 for slack."""
+    ``threshold`` in mm (uplift) or microstrain (strain), 0 for slack.
+    """
 
     kind: str
     threshold: float = 0.0
@@ -262,7 +263,8 @@ class Campaign:
 @functools.cache
 def model_digest() -> str:
     """SHA-256 of the rig's model file: a campaign resumes only on the same model
-    (a changed solver, step or parameter is a different campaign)."""
+    (a changed solver, step or parameter is a different campaign).
+    """
     import hashlib
 
     from crane_mj.rig import generator
@@ -546,7 +548,8 @@ def _clock(seconds: float) -> str:
 
 def _open_out(out: Path, manifest: dict[str, Any], create: bool = True) -> None:
     """Check that ``out`` is new or holds this campaign (refuse another's); if
-    ``create``, make it and write the manifest when missing."""
+    ``create``, make it and write the manifest when missing.
+    """
     if out.exists() and not out.is_dir():
         raise CraneError(f"{out}: not a directory")
     path = out / MANIFEST

@@ -174,7 +174,8 @@ def record(
 ) -> None:
     """Write ``run`` to ``rrd_path`` (atomically: a temporary file renamed at the
     end) and/or stream it to a spawned viewer. ``extra`` adds panels:
-    ``{panel: {channel: values}}``."""
+    ``{panel: {channel: values}}``.
+    """
     extra = extra or {}
     bp = blueprint(tuple(extra))
     rec = rr.RecordingStream("crane_mj", recording_id=f"crane_mj-{run.variant}")

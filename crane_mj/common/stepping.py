@@ -149,7 +149,8 @@ def _diverged(model: mujoco.MjModel, data: mujoco.MjData, states: np.ndarray,
               first_step: int, t0: float) -> None:
     """Raise if the chunk of ``states`` (rows after steps first_step + 1, ...)
     holds a value that is not finite or above MuJoCo's mjMAXVAL, or MuJoCo warned
-    of an instability (then at the chunk's end if no row shows it)."""
+    of an instability (then at the chunk's end if no row shows it).
+    """
     bad = np.flatnonzero(~(np.abs(states) < mujoco.mjMAXVAL).all(axis=1))  # NaN or huge
     warned = any(data.warning[w].number for w in _UNSTABLE)
     if bad.size or warned:

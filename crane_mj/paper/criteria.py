@@ -142,7 +142,8 @@ def accelerometer(
 ) -> np.ndarray:
     """The accelerometer channel [m/s^2] of a zeroed acceleration record ``acc``
     [m/s^2] (0 at rest): zero-phase 4th-order Butterworth low-pass at
-    ``cutoff_hz`` [Hz], with the record preceded by the held state's rest."""
+    ``cutoff_hz`` [Hz], with the record preceded by the held state's rest.
+    """
     t = np.asarray(time_s, dtype=float)
     dt = _time_step(t)
     a = _channel("acc", acc, t.size)
@@ -165,7 +166,8 @@ def amplitude_after_first_half_wave(acc: np.ndarray) -> float:
 
     The first half-wave starts at the first sample with |a| >=
     HALF_WAVE_FRACTION x max |a| and ends at the first later sample whose sign
-    is opposite to it or zero."""
+    is opposite to it or zero.
+    """
     a = np.asarray(acc, dtype=float)
     if a.ndim != 1 or not np.all(np.isfinite(a)):
         raise ValueError("acceleration must be a 1-D array of finite values")
@@ -182,7 +184,8 @@ def amplitude_after_first_half_wave(acc: np.ndarray) -> float:
 def separations(time_s: np.ndarray, bounce: np.ndarray) -> list[tuple[float, float]]:
     """Separation intervals (start [s], end [s]): maximal runs of ``bounce``,
     from the first true sample to the first false one after it (one sample
-    interval past the last sample if the record ends separated)."""
+    interval past the last sample if the record ends separated).
+    """
     t = np.asarray(time_s, dtype=float)
     dt = _time_step(t)
     b = _bounce(bounce, t.size)
@@ -195,7 +198,8 @@ def separations(time_s: np.ndarray, bounce: np.ndarray) -> list[tuple[float, flo
 
 def bounce_duration_s(time_s: np.ndarray, bounce: np.ndarray) -> float:
     """Criterion 4: duration of the first separation lasting at least
-    MIN_SEPARATION_S [s]; 0.0 if none."""
+    MIN_SEPARATION_S [s]; 0.0 if none.
+    """
     for start, end in separations(time_s, bounce):
         if end - start >= MIN_SEPARATION_S:
             return end - start

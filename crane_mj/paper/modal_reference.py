@@ -148,7 +148,8 @@ class ModalBeam:
 
     def static_coordinates(self, point_load_N: float, self_weight: bool = True) -> np.ndarray:
         """Static modal coordinates q_n = F_n / k_n [m] under a DOWNWARD midspan
-        load ``point_load_N`` [N] and, if ``self_weight``, the beam's own weight."""
+        load ``point_load_N`` [N] and, if ``self_weight``, the beam's own weight.
+        """
         force = -point_load_N * self.midspan
         if self_weight:
             force = force + self.weight_force_N
@@ -157,7 +158,8 @@ class ModalBeam:
 
 def beam(modes: int = DEFAULT_MODES, EI_N_m2: float | None = None) -> ModalBeam:
     """The rig's bridge in its first ``modes`` symmetric modes; EI [N m^2] the
-    identified one (:func:`crane_mj.identify.identified`) unless given."""
+    identified one (:func:`crane_mj.identify.identified`) unless given.
+    """
     if modes < 1:
         raise ValueError(f"modes must be at least 1, got {modes}")
     return ModalBeam(
@@ -172,7 +174,8 @@ def beam(modes: int = DEFAULT_MODES, EI_N_m2: float | None = None) -> ModalBeam:
 def held_point_load_N(variant: str, switch: str = "arctan") -> float:
     """Downward midspan load of ``variant``'s held state [N]: the trolley's weight
     plus the variant's cord tension at its held elongation (``switch`` as in
-    :func:`crane_mj.reference.force_laws`)."""
+    :func:`crane_mj.reference.force_laws`).
+    """
     _, cord_law = reference.force_laws(variant, switch)
     x0 = reference.initial_state(variant)
     return P.TROLLEY_MASS_KG * P.GRAVITY_M_S2 + cord_law(float(x0[1] - x0[2]))[0]
@@ -182,7 +185,8 @@ def static_midspan_m(
     variant: str, modes: int = DEFAULT_MODES, EI_N_m2: float | None = None
 ) -> float:
     """Midspan displacement [m] (up positive) of the beam's linear statics under
-    ``variant``'s held loads (:func:`held_point_load_N` plus self-weight)."""
+    ``variant``'s held loads (:func:`held_point_load_N` plus self-weight).
+    """
     b = beam(modes, EI_N_m2)
     return b.midspan_m(b.static_coordinates(held_point_load_N(variant)))
 
@@ -192,7 +196,8 @@ def static_EI_N_m2(modes: int = DEFAULT_MODES) -> float:
     cord law (69.0 N) deflects exactly the paper's 69.3 mm: 1.1 % stiffer than
     the identified EI (which makes the replica's geometrically exact chain
     static there). A sensitivity option (``EI_N_m2=`` of :func:`simulate`),
-    for a start that is static like the replica's; not the default."""
+    for a start that is static like the replica's; not the default.
+    """
     ratio = static_midspan_m("nonlinear", modes) / -P.HELD_BRIDGE_DEFLECTION_M
     return identify.identified().EI_N_m2 * ratio
 
@@ -206,7 +211,8 @@ def initial_state(
     The bridge is in its static shape under the held loads, scaled to the
     paper's X1(0) = -69.3 mm if ``scale_to_paper`` (see the module docstring);
     X2, X3 are :func:`crane_mj.reference.initial_state`'s. ``EI_N_m2`` as in
-    :func:`beam`."""
+    :func:`beam`.
+    """
     b = beam(modes, EI_N_m2)
     q = b.static_coordinates(held_point_load_N(variant, switch))
     if scale_to_paper:
@@ -328,7 +334,8 @@ def linear_system_matrices(
     """(M [kg], C [kg/s], K [N/m], f [N]) of the linear model ("linear", model 1)
     for u = [q_1..q_K, X2, X3]: M u'' + C u' + K u = f, f the constant gravity
     forces (generalized self-weight, -m2 g, -m3 g). Written out independently of
-    :func:`simulate`'s right-hand side, as its check."""
+    :func:`simulate`'s right-hand side, as its check.
+    """
     b = beam(modes)
     s = b.midspan
     mu = P.DAMPING_KG_S

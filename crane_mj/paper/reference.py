@@ -113,7 +113,8 @@ class ReferenceResult:
         switch: str = "arctan",
     ) -> ReferenceResult:
         """The channels of a run from its displacements and accelerations: the
-        contact force and cord tension by ``variant``'s force laws, and the bounce."""
+        contact force and cord tension by ``variant``'s force laws, and the bounce.
+        """
         contact, cord_law = force_laws(variant, switch)
         penetration = bridge_m - trolley_m
         return cls(
@@ -195,7 +196,8 @@ def _one_sided(stiffness_N_m: float, switch: str = "arctan") -> ForceLaw:
 def force_laws(variant: str, switch: str = "arctan") -> tuple[ForceLaw, ForceLaw]:
     """(contact law N(p), cord law T(e)) of ``variant``; each maps a
     deformation [m] to (force [N], slope [N/m]). ``switch``: the one-sided
-    spring law (:data:`SWITCHES`), for the one-sided contact and linear cord."""
+    spring law (:data:`SWITCHES`), for the one-sided contact and linear cord.
+    """
     v = variants.get(variant)
     if v.one_sided_contact:
         contact = _one_sided(P.CONTACT_STIFFNESS_N_M, switch)
@@ -223,7 +225,8 @@ def _system(
     variant: str, switch: str = "arctan"
 ) -> tuple[Callable[[float, np.ndarray], np.ndarray], Callable[[float, np.ndarray], np.ndarray]]:
     """Right-hand side f(t, y) and its Jacobian df/dy for the state
-    y = [X1, X2, X3, X1', X2', X3'] of ``variant``."""
+    y = [X1, X2, X3, X1', X2', X3'] of ``variant``.
+    """
     contact, cord_law = force_laws(variant, switch)
     c1, m1, m2, m3 = _masses()
     mu = P.DAMPING_KG_S
@@ -295,7 +298,8 @@ def linear_system_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mass [kg], damping [kg/s] and stiffness [N/m] matrices (M, C, K) of the
     linear model ("linear", model 1) for u = [X1, X2, X3]: M u'' + C u' + K u
     = -g M [1, 1, 1]. Dampers mu on X1', X1' - X2', X2' - X3'; springs c1 to
-    ground, C2 between bridge and trolley, 680 N/m between trolley and weight."""
+    ground, C2 between bridge and trolley, 680 N/m between trolley and weight.
+    """
     c1, m1, m2, m3 = _masses()
     mu = P.DAMPING_KG_S
     c2 = P.CONTACT_STIFFNESS_N_M

@@ -111,7 +111,8 @@ def run_job(job: tuple[str, str, float]) -> Record:
 def midspan_rms_fraction(replica: Record, reference: Record, window_s: float = CROSS_CHECK_S
                          ) -> float:
     """RMS of (replica - reference) midspan displacement over the first ``window_s``
-    [s], divided by the reference's range (max - min) over that window [-]."""
+    [s], divided by the reference's range (max - min) over that window [-].
+    """
     if not np.allclose(replica.time_s, reference.time_s, rtol=0.0, atol=1e-9):
         raise ValueError("replica and reference are not sampled at the same times")
     window = replica.time_s <= window_s + 1e-12
@@ -140,7 +141,8 @@ class Table:
     def cross_validation(self, variant: str, against: str = "reference") -> dict[str, float]:
         """Replica against ``against`` (a reference source) for ``variant``: each
         criterion's relative difference (replica / reference - 1) and the
-        midspan RMS fraction."""
+        midspan RMS fraction.
+        """
         rep, ref = self.get("replica", variant), self.get(against, variant)
         out = {f"{k}_relative_difference": rep.criteria[k] / ref.criteria[k] - 1.0
                for k in P.CRITERIA}
@@ -177,7 +179,8 @@ class Table:
 
 def build(duration_s: float = DURATION_S, workers: int | None = None) -> Table:
     """Run every variant on both solvers in ``workers`` processes (default: the
-    number of cores, at most the number of jobs); the records come back in a fixed order."""
+    number of cores, at most the number of jobs); the records come back in a fixed order.
+    """
     jobs = [(s, v, duration_s) for v in variants.VARIANTS for s in SOURCES]
     jobs += [(SHARP, v, duration_s) for v in variants.VARIANTS
              if variants.get(v).one_sided_contact]
@@ -199,7 +202,8 @@ def _fmt(value: float, key: str) -> str:
 def format_table(table: Table) -> str:
     """The table as text: per variant and criterion, the published values, the
     replica's and the reference's with their deviation from the experiment, and
-    the replica-reference difference."""
+    the replica-reference difference.
+    """
     lines = [f"The paper's Table from {table.duration_s:g} s records (deviation from the "
              "experiment in brackets; nothing fitted to it)"]
     head = (f"  {'criterion':31s} {'experiment':>10s} {'paper':>7s} {'replica':>17s} "
@@ -233,7 +237,8 @@ def format_table(table: Table) -> str:
 def plot(table: Table, path: Path) -> None:
     """A figure in the manner of the paper's Figs. 4-6: bridge displacement,
     trolley and weight accelerometer channels against time, one column per
-    variant, replica (solid) and reference (dashed) overlaid."""
+    variant, replica (solid) and reference (dashed) overlaid.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -65,7 +65,8 @@ def act_bias(model: mujoco.MjModel, data: mujoco.MjData, actuator_id: int) -> fl
 @contextmanager
 def suspended() -> Iterator[None]:
     """No callback while MuJoCo's compiler evaluates a model (it would be called
-    on a model that has no Python wrapper yet)."""
+    on a model that has no Python wrapper yet).
+    """
     installed = mujoco.get_mjcb_act_bias()
     mujoco.set_mjcb_act_bias(None)
     try:

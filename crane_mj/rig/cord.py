@@ -41,5 +41,6 @@ def tension_scalar(x: float) -> float:
 
 def equivalent_linear_stiffness() -> float:
     """The paper's physical linearization: mean of C3 and y(x0) at the law's held
-    elongation x0 = 142.3 mm [N/m]. The paper rounds it to 0.68 N/mm."""
+    elongation x0 = 142.3 mm [N/m]. The paper rounds it to 0.68 N/mm.
+    """
     return 0.5 * (float(stiffness(P.HELD_CORD_ELONGATION_LAW_M)) + P.CORD_C3_N_M)

@@ -267,7 +267,8 @@ def _xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, flo
 def _held_qpos(model: mujoco.MjModel, elongation_m: float, tension_n: float) -> np.ndarray:
     """Static held configuration: the chain's exact statics under the trolley's
     weight plus ``tension_n``, the wheel pressed in by its load over the contact
-    stiffness, and the weight ``elongation_m`` below its unloaded cord position."""
+    stiffness, and the weight ``elongation_m`` below its unloaded cord position.
+    """
     ident = identify.identified()
     load = identify.held_point_load_N(tension_n)
     statics = identify.chain_statics(ident.EI_N_m2, load)
@@ -285,7 +286,8 @@ def _held_qpos(model: mujoco.MjModel, elongation_m: float, tension_n: float) -> 
 def _keyframes_xml(model: mujoco.MjModel) -> str:
     """Keyframes: ``held_law`` (cord law, 142.3 mm, static), ``held_linear`` (the
     paper's ICs of the linear-cord models: the same bridge, 118.9 mm of cord), and
-    ``hanging_law``/``hanging_linear`` (hook off, static, for shake tests)."""
+    ``hanging_law``/``hanging_linear`` (hook off, static, for shake tests).
+    """
     law_tension = float(cord.tension(P.HELD_CORD_ELONGATION_LAW_M))
     weight_n = P.WEIGHT_MASS_KG * P.GRAVITY_M_S2
     frames = {
@@ -303,7 +305,8 @@ def _keyframes_xml(model: mujoco.MjModel) -> str:
 
 def _row_slope(model: mujoco.MjModel, row_type: int, eq_active: bool) -> float:
     """Force per unit penetration [N/m] of the one constraint row of ``row_type``
-    in the held state, by evaluating it at two wheel positions 1 um apart."""
+    in the held state, by evaluating it at two wheel positions 1 um apart.
+    """
     data = mujoco.MjData(model)
     held = _held_qpos(
         model, P.HELD_CORD_ELONGATION_LAW_M, float(cord.tension(P.HELD_CORD_ELONGATION_LAW_M))

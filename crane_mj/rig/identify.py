@@ -114,7 +114,8 @@ def held_point_load_N(cord_tension_N: float) -> float:
 def beam_theory_EI() -> float:
     """EI [N m^2] from linear Euler-Bernoulli theory of the held state: midspan
     deflection P L^3/(48 EI) + 5 w L^4/(384 EI). The starting guess of the
-    exact identification, and the comparison for its geometric nonlinearity."""
+    exact identification, and the comparison for its geometric nonlinearity.
+    """
     load = held_point_load_N(float(cord.tension(P.HELD_CORD_ELONGATION_LAW_M)))
     weight = P.BRIDGE_MASS_KG * P.GRAVITY_M_S2
     return P.SPAN_M**3 * (load / 48.0 + 5.0 * weight / 384.0) / P.HELD_BRIDGE_DEFLECTION_M
@@ -151,7 +152,8 @@ def identified(segments: int | None = None) -> Identified:
 
 def first_bending_frequency_hz(EI: float) -> float:
     """First bending frequency of the bare simply supported beam,
-    (pi^2/L^2) sqrt(EI/(rho A)) / (2 pi) [Hz]."""
+    (pi^2/L^2) sqrt(EI/(rho A)) / (2 pi) [Hz].
+    """
     rho_a = P.BRIDGE_MASS_KG / P.SPAN_M
     return math.pi / (2.0 * P.SPAN_M**2) * math.sqrt(EI / rho_a)
 

@@ -64,6 +64,7 @@ def get(name: str) -> Variant:
 def held_cord_elongation_m(variant: str | Variant) -> float:
     """Cord elongation of the paper's held initial state for ``variant`` [m]:
     142.3 mm with the cord law (models 2 and 4), 118.9 mm with the linear cord
-    (models 1 and 3)."""
+    (models 1 and 3).
+    """
     v = get(variant) if isinstance(variant, str) else variant
     return P.HELD_CORD_ELONGATION_LAW_M if v.cord_law else P.HELD_CORD_ELONGATION_LINEAR_M

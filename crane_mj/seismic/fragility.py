@@ -303,7 +303,8 @@ class HuntFill:
 @dataclass(frozen=True)
 class HuntResult:
     """A finished hunt-and-fill: ``capacity`` (None if censored at ``highest_tried``),
-    ``evaluations`` (intensity, verdict) in order."""
+    ``evaluations`` (intensity, verdict) in order.
+    """
 
     capacity: float | None
     highest_tried: float

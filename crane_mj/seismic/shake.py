@@ -155,7 +155,8 @@ class Source:
 
 def _fema(name_or_index: str) -> gm.GroundMotion:
     """A FEMA P695 component: an index into the far-field set, or a name of
-    the far-field or near-field set."""
+    the far-field or near-field set.
+    """
     key: str | int = int(name_or_index) if name_or_index.strip().isdigit() else name_or_index
     try:
         return gm.fema_record(key, "far-field")
@@ -275,7 +276,8 @@ class BaseMotion:
 
     def displacement_m(self) -> np.ndarray:
         """The base's displacement (x, y, z) at the grid times [m], n x 3, from rest
-        (trapezoid double integral of the corrected acceleration)."""
+        (trapezoid double integral of the corrected acceleration).
+        """
         out = np.zeros((self.vertical_m_s2.size, 3))
         for axis, acc in ((0, self.horizontal_m_s2), (2, self.vertical_m_s2)):
             if np.any(acc):
@@ -582,7 +584,8 @@ def plot(result: ShakeResult, path: Path) -> None:
     type A, Type 1; the vertical spectrum with avg = the vertical PGA for the
     vertical motion) with the linear model's natural periods marked, and the
     response channels (bridge from the hanging equilibrium, accelerometers,
-    cord tension, uplift shaded)."""
+    cord tension, uplift shaded).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
