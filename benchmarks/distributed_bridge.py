@@ -71,6 +71,7 @@ def _print_reference(name: str, r: reference.ReferenceResult, wall: float,
 
 
 def main(selected: tuple[str, ...] = VARIANTS) -> None:
+    """Print lumped, modal and replica criteria for the ``selected`` variants."""
     header = (f"  {'model':16s} {'bridge':>8s} {'trolley':>8s} {'weight':>8s} {'bounce':>8s} "
               f"{'X1(0)':>8s} {'rms/rng':>8s} {'wall':>8s}\n"
               f"  {'':16s} {'mm':>8s} {'m/s^2':>8s} {'m/s^2':>8s} {'s':>8s} {'mm':>8s} "

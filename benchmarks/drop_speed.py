@@ -15,6 +15,7 @@ from crane_mj.rig.variants import VARIANTS
 
 
 def main(repeats: int = 5) -> None:
+    """Print the best of ``repeats`` drop timings per variant."""
     for variant in VARIANTS:
         r = compiled.make_rig(variant=variant)
         best = min(stepping.drop(r, 3.0).wall_time_s for _ in range(repeats))

@@ -23,6 +23,7 @@ SCALES = (0.5, 0.75, 1.0, 1.5, 2.0)
 
 
 def criteria_with(c1_scale: float, m1_scale: float) -> dict[str, float]:
+    """The nonlinear reference's criteria with c1 and m1 scaled."""
     base = identify.identified()
     scaled = dataclasses.replace(base, c1_N_m=base.c1_N_m * c1_scale,
                                  m1_kg=base.m1_kg * m1_scale)
@@ -33,6 +34,7 @@ def criteria_with(c1_scale: float, m1_scale: float) -> dict[str, float]:
 
 
 def main() -> None:
+    """Print the criteria over the scalings of c1 and m1."""
     base = identify.identified()
     print(f"identified: c1 = {base.c1_N_m:.1f} N/m, m1 = {base.m1_kg:.4f} kg; "
           "experiment: " + ", ".join(f"{v:g}" for v in P.PUBLISHED_EXPERIMENT.values()))

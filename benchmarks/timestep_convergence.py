@@ -20,6 +20,7 @@ TIMESTEPS_S = (1e-3, 5e-4, 4e-4, 2e-4, 1e-4, 5e-5)
 
 
 def figures(variant: str, timestep: float) -> dict[str, float]:
+    """The criteria and peaks of a 3 s drop of ``variant`` at ``timestep`` [s]."""
     r = compiled.make_rig(variant=variant)
     r.model.opt.timestep = timestep
     run = stepping.drop(r, 3.0, sample_rate_hz=1.0 / timestep)
@@ -36,6 +37,7 @@ def figures(variant: str, timestep: float) -> dict[str, float]:
 
 
 def main() -> None:
+    """Print the figures at each timestep against the finest."""
     for variant in ("nonlinear", "linear"):
         rows = {dt: figures(variant, dt) for dt in TIMESTEPS_S}
         finest = rows[TIMESTEPS_S[-1]]

@@ -26,6 +26,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> None:
+    """Build the table, print it, write the JSON and the plot if asked."""
     outputs.check_writable(args.json, "JSON")
     outputs.check_writable(args.plot, "plot")
     if args.plot is not None:

@@ -1,61 +1,9 @@
-"""The paper's four comparison criteria, one exact algorithm each.
+"""The paper's four comparison criteria, one exact algorithm each (docs/criteria.md).
 
-Gavrilov (2016) compares models and experiment by four numbers without
-defining them exactly (``shared/spec/rig.md``, "The comparison criteria").
-This module fixes one algorithm for each and applies it identically to the
-channels of any solver (the lumped reference, the MuJoCo replica). All
-channels are sampled uniformly from the release at t = time_s[0].
-
-1. Bridge displacement amplitude of the first wave [mm]. x0 = x(t0), the held
-   state. After release the bridge rises (the linear-cord models first sag a
-   few millimetres, because their cord starts 11.8 N above the held tension).
-   With the running maximum M(t) = max of x over [t0, t], the first wave ends
-   at t_end1, the first sample where x falls below the half level
-   (x0 + M(t))/2 after having risen, "having risen" meaning
-   M(t) - x0 >= RISE_FRACTION x (max x - x0) over the record (so that
-   micrometre ripple of the stiff contact mode at release cannot end the wave).
-   The amplitude is max x over [t0, t_end1] minus x0 (the whole record if x
-   never falls back); 0 if the bridge never rises above x0.
-
-2, 3. Acceleration amplitude excluding the first half-wave [m/s^2], trolley
-   and weight. The channel is first passed through the accelerometer model
-   (:func:`accelerometer`): the input is the ZEROED reading, i.e. the
-   coordinate acceleration (0 at rest, the gravity offset removed; for a
-   MuJoCo accelerometer sensor, its reading minus its reading in the held
-   state), and the sensor and its conditioning are a zero-phase 4th-order
-   Butterworth low-pass at ``params.ACCELEROMETER_CUTOFF_HZ``, the same for
-   every variant and solver. The held state before release is at rest, so the
-   record is extended backwards with zeros (the sensor's reading before the
-   thread is cut) before filtering, and the extension is dropped afterwards.
-   The record must be sampled at MIN_SAMPLE_RATE_HZ or faster, so that the
-   low-pass acts on the signal and not on its alias: the stiff contact mode
-   (1.08 kHz in the lumped model) sampled at 1 kHz aliases to about 80 Hz,
-   inside the passband, and doubles the nonlinear model's trolley amplitude.
-   On the filtered channel a(t), the first half-wave starts at the first
-   significant sample, |a| >= HALF_WAVE_FRACTION x max |a| (a near-zero start,
-   such as the cord-law models' almost balanced trolley, is no half-wave, and
-   its sign is no evidence), and ends at the first later sample of the
-   opposite sign or zero; the amplitude is max |a| over the rest of the record.
-
-4. Bounce duration [s]: the duration of the first flight, the first
-   separation interval lasting at least MIN_SEPARATION_S. A separation
-   interval is a maximal run of samples with ``bounce`` true (trolley off the
-   bridge), measured edge to edge on the sample times: from its first true
-   sample to the first false sample after it (to one sample interval past the
-   record's end if it never lands), so the resolution is one sample. 0.0 if
-   there is no such interval. The first flight is the paper's single measured
-   duration: after release the trolley makes one clean flight, and later
-   landings chatter in numerous, ever shorter hops whose count and length
-   depend on the contact model's details, not on the rig. Sub-millisecond
-   hops of the stiff contact mode (period 0.92 ms) also flicker at the
-   lift-off, before the flight itself; they are shorter than
-   MIN_SEPARATION_S, are not the flight, and are skipped (a plain "first run"
-   would report them: 0.5 ms for the nonlinear model at 10 kHz).
-   :func:`separations` lists every interval and :func:`total_separation_s`
-   sums them all.
-
-Each function raises ValueError for mismatched lengths, non-finite values,
-too short or non-uniformly sampled records.
+Inputs are SI channels sampled uniformly from the release: time [s], midspan
+displacement [m], zeroed accelerations [m/s^2], the bounce flag. Outputs in the
+units their names say (mm, m/s^2, s). Entry point: :func:`criteria`; the
+accelerometer model: :func:`accelerometer`.
 """
 
 from __future__ import annotations
@@ -140,9 +88,11 @@ def bridge_first_wave_amplitude_mm(time_s: np.ndarray, bridge_m: np.ndarray) -> 
 def accelerometer(
     time_s: np.ndarray, acc: np.ndarray, cutoff_hz: float = P.ACCELEROMETER_CUTOFF_HZ
 ) -> np.ndarray:
-    """The accelerometer channel [m/s^2] of a zeroed acceleration record ``acc``
-    [m/s^2] (0 at rest): zero-phase 4th-order Butterworth low-pass at
-    ``cutoff_hz`` [Hz], with the record preceded by the held state's rest.
+    """The accelerometer channel [m/s^2] of a zeroed acceleration record ``acc`` [m/s^2].
+
+    ``acc`` is 0 at rest; the channel is its zero-phase 4th-order Butterworth
+    low-pass at ``cutoff_hz`` [Hz], with the record preceded by the held
+    state's rest.
     """
     t = np.asarray(time_s, dtype=float)
     dt = _time_step(t)
@@ -182,9 +132,10 @@ def amplitude_after_first_half_wave(acc: np.ndarray) -> float:
 
 
 def separations(time_s: np.ndarray, bounce: np.ndarray) -> list[tuple[float, float]]:
-    """Separation intervals (start [s], end [s]): maximal runs of ``bounce``,
-    from the first true sample to the first false one after it (one sample
-    interval past the last sample if the record ends separated).
+    """Separation intervals (start [s], end [s]): maximal runs of ``bounce``.
+
+    Each runs from its first true sample to the first false one after it (one
+    sample interval past the last sample if the record ends separated).
     """
     t = np.asarray(time_s, dtype=float)
     dt = _time_step(t)
@@ -197,8 +148,9 @@ def separations(time_s: np.ndarray, bounce: np.ndarray) -> list[tuple[float, flo
 
 
 def bounce_duration_s(time_s: np.ndarray, bounce: np.ndarray) -> float:
-    """Criterion 4: duration of the first separation lasting at least
-    MIN_SEPARATION_S [s]; 0.0 if none.
+    """Criterion 4: duration of the first separation lasting at least MIN_SEPARATION_S [s].
+
+    0.0 if there is none.
     """
     for start, end in separations(time_s, bounce):
         if end - start >= MIN_SEPARATION_S:

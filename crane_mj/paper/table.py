@@ -1,27 +1,12 @@
 """The paper's Table from this project's own runs, and the solvers' cross-validation.
 
-Gavrilov (2016) compares four models with the experiment by four criteria
-(``shared/spec/compiled.md``). ``crane-mj table`` produces that table twice, from
-the MuJoCo replica (:func:`crane_mj.simulate.drop`) and from the reference
-solver of the paper's three-mass equations (:func:`crane_mj.reference.simulate`),
-each variant from its own held state, every criterion by the one algorithm of
-:mod:`crane_mj.paper.criteria` on a :data:`DURATION_S` record sampled at
-``params.SAMPLE_RATE_HZ``. Nothing is fitted to the table: c1 (EI) and m1 come
-from the held state's statics and beam theory (``docs/identification.md``), so
-every number in it is a prediction; the published values
-(``params.PUBLISHED_EXPERIMENT``, ``params.PUBLISHED_NONLINEAR_MODEL``) are
-only compared with.
-
-Cross-validation (replica against reference, per variant): each criterion's
-relative difference, and the RMS difference of the midspan displacement over
-the first :data:`CROSS_CHECK_S` second, as a fraction of the reference's range
-over that second. For the one-sided variants the same comparison is made with
-the reference whose one-sided springs switch sharply (``reference-sharp``:
-:data:`crane_mj.reference.SWITCHES`), the replica's contact law: the
-measurement that tells the paper's arctan switch from the distributed bridge.
-
-The runs are independent jobs, spread over worker processes (MuJoCo's Python
-callback is global per process); the results do not depend on their number.
+``crane-mj table`` runs every variant on the MuJoCo replica and on the lumped
+reference (and, for the one-sided variants, the reference with sharp switches),
+applies the four criteria (:mod:`crane_mj.paper.criteria`) and compares them with
+the published values; nothing is fitted to them (docs/identification.md). Entry
+points: :func:`build`, :func:`format_table`, :func:`plot`. The runs are
+independent jobs in worker processes (MuJoCo's Python callback is global per
+process); the results do not depend on their number.
 """
 
 from __future__ import annotations
@@ -60,7 +45,7 @@ PAPER_MODEL = {"nonlinear": P.PUBLISHED_NONLINEAR_MODEL}
 
 
 @dataclass(frozen=True)
-class Record:
+class SolverRun:
     """One solver's run of one variant: the channels the criteria read (SI).
 
     ``trolley_acc_m_s2``, ``weight_acc_m_s2`` are the accelerometer channels
@@ -81,13 +66,13 @@ class Record:
 
 
 def _record(source: str, variant: str, t: np.ndarray, bridge: np.ndarray, trolley: np.ndarray,
-            weight: np.ndarray, bounce: np.ndarray, wall: float) -> Record:
+            weight: np.ndarray, bounce: np.ndarray, wall: float) -> SolverRun:
     crit = criteria.criteria(t, bridge, trolley, weight, bounce)
-    return Record(source, variant, t, bridge, criteria.accelerometer(t, trolley),
+    return SolverRun(source, variant, t, bridge, criteria.accelerometer(t, trolley),
                   criteria.accelerometer(t, weight), bounce, crit, wall)
 
 
-def run_job(job: tuple[str, str, float]) -> Record:
+def run_job(job: tuple[str, str, float]) -> SolverRun:
     """Run ``(source, variant, duration_s)``: the replica's drop or the reference."""
     source, variant, duration_s = job
     start = time.perf_counter()
@@ -108,10 +93,12 @@ def run_job(job: tuple[str, str, float]) -> Record:
     raise ValueError(f"unknown source {source!r}; allowed: {', '.join((*SOURCES, SHARP))}")
 
 
-def midspan_rms_fraction(replica: Record, reference: Record, window_s: float = CROSS_CHECK_S
+def midspan_rms_fraction(replica: SolverRun, reference: SolverRun, window_s: float = CROSS_CHECK_S
                          ) -> float:
-    """RMS of (replica - reference) midspan displacement over the first ``window_s``
-    [s], divided by the reference's range (max - min) over that window [-].
+    """Midspan RMS difference over the first ``window_s`` [s], as a fraction of its range.
+
+    RMS of (replica - reference) midspan displacement, divided by the
+    reference's range (max - min) over that window [-].
     """
     if not np.allclose(replica.time_s, reference.time_s, rtol=0.0, atol=1e-9):
         raise ValueError("replica and reference are not sampled at the same times")
@@ -130,17 +117,19 @@ def deviation_percent(value: float, published: float) -> float:
 class Table:
     """Every variant on both solvers, with the wall time of the whole table [s]."""
 
-    records: list[Record]
+    runs: list[SolverRun]
     duration_s: float
     wall_time_s: float
     workers: int
 
-    def get(self, source: str, variant: str) -> Record:
-        return next(r for r in self.records if r.source == source and r.variant == variant)
+    def get(self, source: str, variant: str) -> SolverRun:
+        """The run of ``variant`` on ``source``."""
+        return next(r for r in self.runs if r.source == source and r.variant == variant)
 
     def cross_validation(self, variant: str, against: str = "reference") -> dict[str, float]:
-        """Replica against ``against`` (a reference source) for ``variant``: each
-        criterion's relative difference (replica / reference - 1) and the
+        """Replica against ``against`` (a reference source) for ``variant``.
+
+        Each criterion's relative difference (replica / reference - 1) and the
         midspan RMS fraction.
         """
         rep, ref = self.get("replica", variant), self.get(against, variant)
@@ -157,7 +146,7 @@ class Table:
 
     def document(self) -> dict[str, Any]:
         """The JSON document of ``crane-mj table``."""
-        table_rows = [r for r in self.records if r.source in SOURCES]
+        table_rows = [r for r in self.runs if r.source in SOURCES]
         rows = [{"source": r.source, "variant": r.variant, **r.criteria} for r in table_rows]
         deviations = [
             {"source": r.source, "variant": r.variant,
@@ -178,8 +167,10 @@ class Table:
 
 
 def build(duration_s: float = DURATION_S, workers: int | None = None) -> Table:
-    """Run every variant on both solvers in ``workers`` processes (default: the
-    number of cores, at most the number of jobs); the records come back in a fixed order.
+    """Run every variant on both solvers in ``workers`` processes.
+
+    ``workers`` defaults to the number of cores, at most the number of jobs;
+    the runs come back in a fixed order.
     """
     jobs = [(s, v, duration_s) for v in variants.VARIANTS for s in SOURCES]
     jobs += [(SHARP, v, duration_s) for v in variants.VARIANTS
@@ -188,11 +179,11 @@ def build(duration_s: float = DURATION_S, workers: int | None = None) -> Table:
     workers = min(workers or os.cpu_count() or 1, len(jobs))
     start = time.perf_counter()
     if workers == 1:
-        records = [run_job(j) for j in jobs]
+        runs = [run_job(j) for j in jobs]
     else:
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            records = list(pool.map(run_job, jobs))
-    return Table(records, duration_s, time.perf_counter() - start, workers)
+            runs = list(pool.map(run_job, jobs))
+    return Table(runs, duration_s, time.perf_counter() - start, workers)
 
 
 def _fmt(value: float, key: str) -> str:
@@ -200,9 +191,11 @@ def _fmt(value: float, key: str) -> str:
 
 
 def format_table(table: Table) -> str:
-    """The table as text: per variant and criterion, the published values, the
-    replica's and the reference's with their deviation from the experiment, and
-    the replica-reference difference.
+    """The table as text.
+
+    Per variant and criterion: the published values, the replica's and the
+    reference's with their deviation from the experiment, and the
+    replica-reference difference.
     """
     lines = [f"The paper's Table from {table.duration_s:g} s records (deviation from the "
              "experiment in brackets; nothing fitted to it)"]
@@ -235,9 +228,10 @@ def format_table(table: Table) -> str:
 
 
 def plot(table: Table, path: Path) -> None:
-    """A figure in the manner of the paper's Figs. 4-6: bridge displacement,
-    trolley and weight accelerometer channels against time, one column per
-    variant, replica (solid) and reference (dashed) overlaid.
+    """A figure in the manner of the paper's Figs. 4-6.
+
+    Bridge displacement, trolley and weight accelerometer channels against
+    time, one column per variant, replica (solid) and reference (dashed).
     """
     import matplotlib
 
