@@ -2,10 +2,10 @@
 
 Two timings of ``mujoco.mj_step(model, data, N)`` (N steps in C, no Python
 between them but the callback), each from the rig's hanging equilibrium
-(:meth:`crane_mj.rig.Rig.reset_hanging`), best of several repeats:
+(:meth:`crane_mj.rig.compiled.Rig.reset_hanging`), best of several repeats:
 
 - replica: the nonlinear variant as built, the cord law evaluated by
-  :func:`crane_mj.cordforce.act_bias` in Python at every step;
+  :func:`crane_mj.rig.callback.act_bias` in Python at every step;
 - bare: the same compiled model with the ``cord_law`` actuator's biastype set
   to ``mjBIAS_NONE`` (no cord force, no callback call): the engine's own cost
   for this model (the weight then falls free; the step's cost barely depends
@@ -13,7 +13,7 @@ between them but the callback), each from the rig's hanging equilibrium
 
 The ratio replica / bare is the price of the Python callback. Printed also:
 the cost of one call of the callback alone, called from Python, and for
-context the per-step cost of a whole shake (:func:`crane_mj.shake.shake`:
+context the per-step cost of a whole shake (:func:`crane_mj.seismic.response.shake`:
 MuJoCo's rollout records every step and applies the base's body force, built
 in numpy per chunk of steps).
 
@@ -27,7 +27,7 @@ import time
 import mujoco
 
 from crane_mj.rig import callback, compiled
-from crane_mj.seismic import shake
+from crane_mj.seismic import excitation, response, sources
 
 STEPS = 5000
 """Steps per timing: 1 s of simulated time at the 0.2 ms step."""
@@ -36,8 +36,10 @@ REPEATS = 7
 
 
 def time_steps(r: compiled.Rig, steps: int = STEPS, repeats: int = REPEATS) -> tuple[float, int]:
-    """Best wall time per step [s] of ``steps`` steps from the hanging state, and the
-    number of active contacts at the end (a check that the work per step is alike).
+    """Best wall time per step [s] of ``steps`` steps from the hanging state.
+
+    Also the number of active contacts at the end (a check that the work per
+    step is alike).
     """
     best = float("inf")
     for _ in range(repeats):
@@ -61,12 +63,13 @@ def callback_alone(r: compiled.Rig, calls: int = 200_000) -> float:
 def shake_per_step(r: compiled.Rig, duration_s: float = 1.0) -> float:
     """Wall time per step [s] of the simulation loop of a shake (a synthetic, 0.2 g)."""
     dt = float(r.model.opt.timestep)
-    loaded = shake.load_motion(shake.Source(synthetic=1), dt, duration_s)
-    base = shake.base_motion(loaded.motion, "vertical", loaded.duration_s, dt, 0.2)
-    return min(shake.shake(r, base).run.wall_time_s for _ in range(3)) / round(duration_s / dt)
+    loaded = sources.load_motion(sources.Source(synthetic=1), dt, duration_s)
+    base = excitation.base_motion(loaded.motion, "vertical", loaded.duration_s, dt, 0.2)
+    return min(response.shake(r, base).run.wall_time_s for _ in range(3)) / round(duration_s / dt)
 
 
 def main() -> None:
+    """Time the replica, the bare step and the callback alone; print them."""
     replica = compiled.make_rig(variant="nonlinear")
     bare = compiled.make_rig(variant="nonlinear")
     bare.model.actuator_biastype[bare.model.actuator("cord_law").id] = mujoco.mjtBias.mjBIAS_NONE

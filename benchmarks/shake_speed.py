@@ -16,14 +16,15 @@ import time
 
 from crane_mj.rig import compiled
 from crane_mj.rig.variants import VARIANTS
-from crane_mj.seismic import shake
+from crane_mj.seismic import excitation, response, sources
 
 DURATION_S = 30.0
 
 
 def main(repeats: int = 3) -> None:
+    """Time a 30 s shake of each variant, best of ``repeats``; print the speeds."""
     dt = compiled.make_rig().model.opt.timestep
-    motion = shake.load_motion(shake.Source(synthetic=1), dt, DURATION_S).motion
+    motion = sources.load_motion(sources.Source(synthetic=1), dt, DURATION_S).motion
     print(f"{motion.name}: {DURATION_S:g} s at {dt * 1e3:g} ms steps "
           f"({round(DURATION_S / dt)} steps)")
     for variant in VARIANTS:
@@ -31,10 +32,10 @@ def main(repeats: int = 3) -> None:
         best_sim = best_total = float("inf")
         for _ in range(repeats):
             start = time.perf_counter()
-            base = shake.base_motion(motion, "vertical", DURATION_S, dt,
-                                     shake.DEFAULT_GENERATED_PGA_G)
-            result = shake.shake(r, base)
-            shake.summary(r, result)
+            base = excitation.base_motion(motion, "vertical", DURATION_S, dt,
+                                          sources.DEFAULT_GENERATED_PGA_G)
+            result = response.shake(r, base)
+            response.summary(r, result)
             best_total = min(best_total, time.perf_counter() - start)
             best_sim = min(best_sim, result.run.wall_time_s)
         print(f"{variant:17s} simulation {best_sim:6.2f} s wall ({DURATION_S / best_sim:5.1f}x "

@@ -19,8 +19,10 @@ from crane_mj.common import stepping
 from crane_mj.paper import reference
 from crane_mj.rig import params as P
 from crane_mj.rig.compiled import make_rig
-from crane_mj.seismic import groundmotion as gm
-from crane_mj.seismic import shake, spectra
+from crane_mj.seismic import excitation, modal, response, sources, spectra
+from crane_mj.seismic.motion import STANDARD_GRAVITY_M_S2, VERTICAL_TO_HORIZONTAL, GroundMotion
+from crane_mj.seismic.readers import write_at2
+from crane_mj.seismic.synthetic import KT_OMEGA_G_RAD_S, kanai_tajimi, sine
 
 G = 9.81
 H = P.TIMESTEP_S  # the rig's timestep [s]
@@ -46,7 +48,7 @@ def _shake_oscillator(
     model: mujoco.MjModel, acc_z: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Shake the oscillator from its static rest by the rig's scheme
-    (:func:`crane_mj.simulate.advance`, the body force -m a_g, one step per
+    (:func:`crane_mj.common.stepping.advance`, the body force -m a_g, one step per
     sample). Returns u at each sample [m] (from the static rest) and the sensor
     rows of the same states (accelerometer xyz, position, velocity; the
     acceleration of the step leaving it, relative to the base)."""
@@ -61,8 +63,8 @@ def _shake_oscillator(
 @pytest.fixture(scope="module")
 def sdof_input() -> np.ndarray:
     """4 s of Kanai-Tajimi noise at 0.3 g on the step grid, baseline-corrected."""
-    motion = gm.kanai_tajimi(5, duration_s=4.0, dt_s=0.005)
-    return shake.base_motion(motion, "vertical", 4.0, H, 0.3, 1.0).vertical_m_s2
+    motion = kanai_tajimi(5, duration_s=4.0, dt_s=0.005)
+    return excitation.base_motion(motion, "vertical", 4.0, H, 0.3, 1.0).vertical_m_s2
 
 
 @pytest.mark.parametrize("freq_hz,zeta", [(2.0, 0.035), (5.0, 0.05)])
@@ -114,15 +116,15 @@ def test_discrete_integrator_is_backward_euler(sdof_input: np.ndarray) -> None:
 
 
 def _sine_base(freq_hz: float, amplitude_m_s2: float, duration_s: float,
-               dt_s: float = H) -> shake.BaseMotion:
+               dt_s: float = H) -> excitation.BaseMotion:
     """A vertical a_g = A sin(2 pi f t) r(t) [m/s^2] with a raised-cosine ramp r
     over the first second only, so that the steady state lasts to the end."""
     t = np.arange(int(round(duration_s / dt_s)) + 1) * dt_s
     ramp = 0.5 * (1 - np.cos(np.pi * np.minimum(t, 1.0)))
     acc = amplitude_m_s2 * np.sin(2 * math.pi * freq_hz * t) * ramp
-    pga = amplitude_m_s2 / gm.STANDARD_GRAVITY_M_S2
-    return shake.BaseMotion("sine", "test sine", "vertical", dt_s, acc, np.zeros_like(acc),
-                            pga, 1.0, pga, None)
+    pga = amplitude_m_s2 / STANDARD_GRAVITY_M_S2
+    return excitation.BaseMotion("sine", "test sine", "vertical", dt_s, acc, np.zeros_like(acc),
+                                 pga, 1.0, pga, None)
 
 
 @pytest.mark.parametrize("variant", ["nonlinear", "linear"])
@@ -134,12 +136,12 @@ def test_zero_input_stays_at_rest(variant: str) -> None:
     first milliseconds, 0.003 m/s^2 after the filter), no uplift, no
     slack, timestep restored."""
     rig = make_rig(variant=variant)
-    zero = gm.GroundMotion("zero", H, np.zeros(2), "zero")
-    result = shake.shake(rig, shake.base_motion(zero, "both", 2.0, H))
+    zero = GroundMotion("zero", H, np.zeros(2), "zero")
+    result = response.shake(rig, excitation.base_motion(zero, "both", 2.0, H))
     run = result.run
     for channel in (run.bridge, run.trolley, run.weight, run.weight_x):
         assert np.max(np.abs(channel - channel[0])) < 10e-6
-    doc = shake.summary(rig, result)
+    doc = response.summary(rig, result)
     assert doc["peak_trolley_acc_m_s2"] < 0.01 and doc["peak_weight_acc_m_s2"] < 0.01
     assert doc["uplift_count"] == 0 and doc["slack_count"] == 0
     assert rig.model.opt.timestep == H
@@ -149,7 +151,7 @@ def test_rig_accelerations_are_absolute() -> None:
     """The zeroed accelerometer channels equal the second difference of the
     displacement relative to the base plus the ground acceleration (to rounding)."""
     rig = make_rig(variant="linear")
-    result = shake.shake(rig, _sine_base(3.0, 0.5, 1.5))
+    result = response.shake(rig, _sine_base(3.0, 0.5, 1.5))
     run, ground = result.run, result.ground_z_m_s2
     for acc, disp in ((run.trolley_acc, run.trolley), (run.weight_acc, run.weight)):
         # sample i: the mean acceleration of the step leaving t_i
@@ -190,7 +192,7 @@ def _resonance_ratio(ratio: float, duration_s: float, dt_s: float = H) -> float:
     ``ratio`` x f1, over the continuous lumped model's frequency response."""
     f = ratio * F1
     rig = make_rig(variant="linear")
-    amp = _amplitude(shake.shake(rig, _sine_base(f, AMPLITUDE, duration_s, dt_s)).run, f)
+    amp = _amplitude(response.shake(rig, _sine_base(f, AMPLITUDE, duration_s, dt_s)).run, f)
     assert rig.model.opt.timestep == H  # restored after a shake at another step
     return amp / (AMPLITUDE * _lumped_frf(f))
 
@@ -216,12 +218,12 @@ def test_linear_rig_resonance_converges_with_step() -> None:
 
 
 @pytest.fixture(scope="module")
-def synthetic() -> gm.GroundMotion:
-    return gm.kanai_tajimi(1, 6.0, 0.005, omega_f=0.1 * gm.KT_OMEGA_G_RAD_S)
+def synthetic() -> GroundMotion:
+    return kanai_tajimi(1, 6.0, 0.005, omega_f=0.1 * KT_OMEGA_G_RAD_S)
 
 
 @pytest.mark.parametrize("vertical_pga_g,lifts", [(1.2, True), (0.05, False)])
-def test_uplift_strong_not_weak(synthetic: gm.GroundMotion, vertical_pga_g: float,
+def test_uplift_strong_not_weak(synthetic: GroundMotion, vertical_pga_g: float,
                                 lifts: bool) -> None:
     """Nonlinear variant, vertical Kanai-Tajimi synthetic (firm soil, 2.5 Hz, near
     the rig's first mode): at 1.2 g the trolley lifts off the bridge, at 0.05 g
@@ -231,8 +233,8 @@ def test_uplift_strong_not_weak(synthetic: gm.GroundMotion, vertical_pga_g: floa
     8 Hz, where the flexible bridge isolates the trolley from the base: a peak
     above 1 g is neither necessary nor by itself sufficient.)"""
     rig = make_rig(variant="nonlinear")
-    base = shake.base_motion(synthetic, "vertical", 7.0, H, vertical_pga_g, 1.0)
-    doc = shake.summary(rig, shake.shake(rig, base))
+    base = excitation.base_motion(synthetic, "vertical", 7.0, H, vertical_pga_g, 1.0)
+    doc = response.summary(rig, response.shake(rig, base))
     assert doc["uplift_count"] > 0 if lifts else doc["uplift_count"] == 0
     assert (doc["max_uplift_mm"] > 0.1) is lifts
     assert (doc["uplift_total_s"] > 0.0) is lifts
@@ -240,21 +242,21 @@ def test_uplift_strong_not_weak(synthetic: gm.GroundMotion, vertical_pga_g: floa
     assert doc["weight_swing_deg"] < 1e-6
 
 
-def test_base_motion_scaling_and_components(synthetic: gm.GroundMotion) -> None:
+def test_base_motion_scaling_and_components(synthetic: GroundMotion) -> None:
     """PGA exact, the vertical ratio applied, undriven direction zero, base at rest at the end."""
-    both = shake.base_motion(synthetic, "both", 8.0, H, 0.3)
-    assert np.max(np.abs(both.horizontal_m_s2)) == 0.3 * gm.STANDARD_GRAVITY_M_S2
-    assert np.allclose(both.vertical_m_s2, gm.VERTICAL_TO_HORIZONTAL * both.horizontal_m_s2)
+    both = excitation.base_motion(synthetic, "both", 8.0, H, 0.3)
+    assert np.max(np.abs(both.horizontal_m_s2)) == 0.3 * STANDARD_GRAVITY_M_S2
+    assert np.allclose(both.vertical_m_s2, VERTICAL_TO_HORIZONTAL * both.horizontal_m_s2)
     assert both.vertical_pga_g == pytest.approx(0.9 * 0.3) and both.pga_g == 0.3
     assert both.duration_s == pytest.approx(8.0)
     disp = both.displacement_m()
     assert np.max(np.abs(disp[-1])) < 1e-9 * np.max(np.abs(disp))
-    horizontal = shake.base_motion(synthetic, "horizontal", 8.0, H, 0.3)
+    horizontal = excitation.base_motion(synthetic, "horizontal", 8.0, H, 0.3)
     assert not np.any(horizontal.vertical_m_s2) and horizontal.vertical_pga_g is None
 
 
 def test_response_spectrum_estimate_against_lumped_time_history(
-    synthetic: gm.GroundMotion,
+    synthetic: GroundMotion,
 ) -> None:
     """Modal RSA (CQC) of the linear lumped model against its exact linear time
     history (state space, exact for the piecewise-linear input, non-classical
@@ -262,8 +264,8 @@ def test_response_spectrum_estimate_against_lumped_time_history(
     for this synthetic; 0.88 to 1.08 over seven synthetics and eight FEMA
     far-field records); SRSS and CQC close (well-separated modes); participation
     factors complete, sum Gamma_n phi_n = 1."""
-    base = shake.base_motion(synthetic, "vertical", 9.0, H, 0.2, 1.0)
-    est = shake.modal_estimate(base.vertical_m_s2, H)
+    base = excitation.base_motion(synthetic, "vertical", 9.0, H, 0.2, 1.0)
+    est = modal.modal_estimate(base.vertical_m_s2, H)
     mass, damping, stiffness = reference.linear_system_matrices()
     inv = np.linalg.inv(mass)
     a = np.block([[np.zeros((3, 3)), np.eye(3)], [-inv @ stiffness, -inv @ damping]])
@@ -275,7 +277,7 @@ def test_response_spectrum_estimate_against_lumped_time_history(
     assert est.srss_m == pytest.approx(est.cqc_m, rel=0.01)
     assert est.frequencies_hz == pytest.approx(reference.natural_frequencies_hz())
     assert est.modes @ est.participation == pytest.approx(np.ones(3))
-    assert shake.cqc_correlation(est.frequencies_hz, est.damping).diagonal() == pytest.approx(1)
+    assert modal.cqc_correlation(est.frequencies_hz, est.damping).diagonal() == pytest.approx(1)
 
 
 # --- crane-mj shake ---------------------------------------------------------------------
@@ -296,7 +298,7 @@ def test_cli_sine_writes_every_output(tmp_path: Path, capsys: pytest.CaptureFixt
     code, err = _main(argv, capsys)
     assert code == 0, err
     doc = json.loads(out["json"].read_text())
-    assert list(doc)[: len(shake.SUMMARY_KEYS)] == list(shake.SUMMARY_KEYS)
+    assert list(doc)[: len(response.SUMMARY_KEYS)] == list(response.SUMMARY_KEYS)
     assert doc["record"] == "sine 3 Hz" and doc["component"] == "both"
     assert doc["pga_g"] == pytest.approx(0.1) and doc["vertical_pga_g"] == pytest.approx(0.1)
     assert doc["duration_s"] == pytest.approx(0.6) and doc["variant"] == "linear"
@@ -309,7 +311,7 @@ def test_cli_sine_writes_every_output(tmp_path: Path, capsys: pytest.CaptureFixt
     assert "/channels/ground/ground_acc_x_m_s2" in text
     # the world's geoms (supports, ropes, floor) move with the base: one transform a sample
     moving = [line for line in text.splitlines()
-              if line.startswith("/rig/world/pin_support ") and "Transform3D" in line]
+              if line.startswith("/rig/world/pin_support_visual ") and "Transform3D" in line]
     assert moving and "static=False" in moving[0]
 
 
@@ -343,14 +345,14 @@ def test_cli_bad_record_file(tmp_path: Path, capsys: pytest.CaptureFixture[str])
 def test_cli_record_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """An AT2 record: default duration = its length + the free vibration."""
     path = tmp_path / "rec.AT2"
-    motion = gm.sine(4.0, 0.5, 0.5, 0.01)
-    gm.write_at2(motion, path)
+    motion = sine(4.0, 0.5, 0.5, 0.01)
+    write_at2(motion, path)
     target = tmp_path / "r.json"
     code, err = _main(["shake", "--record", str(path), "--json", str(target)], capsys)
     assert code == 0, err
     doc = json.loads(target.read_text())
-    assert doc["duration_s"] == pytest.approx(0.5 + shake.FREE_VIBRATION_S)
-    assert doc["vertical_pga_g"] == pytest.approx(gm.VERTICAL_TO_HORIZONTAL * doc["pga_g"])
+    assert doc["duration_s"] == pytest.approx(0.5 + sources.FREE_VIBRATION_S)
+    assert doc["vertical_pga_g"] == pytest.approx(VERTICAL_TO_HORIZONTAL * doc["pga_g"])
 
 
 def test_cli_fema(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -10,8 +10,8 @@ from crane_mj.cli import argtypes
 from crane_mj.common import outputs
 from crane_mj.rig import variants
 from crane_mj.rig.compiled import make_rig
-from crane_mj.seismic import groundmotion as gm
-from crane_mj.seismic import shake as S
+from crane_mj.seismic import excitation, response, shake_outputs, sources
+from crane_mj.seismic.motion import SNIP_INTENSITY_PGA_G, VERTICAL_TO_HORIZONTAL
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -25,56 +25,66 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     src.add_argument("--record", type=Path, metavar="PATH",
                      help="PEER NGA .AT2 or two-column CSV record")
     src.add_argument("--fema", metavar="NAME_OR_INDEX",
-                     help="FEMA P695 component (far-field index 0-43, or a name such as "
-                     "NORTHR/MUL009); needs crane_mj[records]")
+                     help="FEMA P695 component (far-field index 0-43, or a far- or near-field "
+                     "name such as NORTHR/MUL009); needs crane_mj[records]")
     src.add_argument("--synthetic", type=argtypes.non_negative_int, metavar="SEED",
                      help="Kanai-Tajimi synthetic with this seed")
-    src.add_argument("--sine", type=argtypes.positive, metavar="HZ", help="sine of this frequency")
+    src.add_argument("--sine", type=argtypes.positive, metavar="HZ",
+                     help="sine of this frequency [Hz]")
     scale = p.add_mutually_exclusive_group()
     scale.add_argument("--pga", type=argtypes.positive, metavar="G",
                        help="scale to this peak ground acceleration [g] (records driving the "
-                       f"vertical get {gm.VERTICAL_TO_HORIZONTAL:g} of it); default: records "
-                       f"as recorded, sine and synthetic {S.DEFAULT_GENERATED_PGA_G:g} g")
-    scale.add_argument("--intensity", type=int, choices=sorted(gm.SNIP_INTENSITY_PGA_G),
-                       help="SNiP II-7-81* intensity: PGA 0.1, 0.2, 0.4 g")
-    p.add_argument("--component", choices=S.COMPONENTS, default="vertical",
+                       f"vertical get {VERTICAL_TO_HORIZONTAL:g} of it); default: records "
+                       f"as recorded, sine and synthetic {sources.DEFAULT_GENERATED_PGA_G:g} g")
+    scale.add_argument("--intensity", type=argtypes.positive_int,
+                       choices=sorted(SNIP_INTENSITY_PGA_G),
+                       help="SNiP II-7-81* intensity: PGA " + ", ".join(
+                           f"{i}: {g:g} g" for i, g in sorted(SNIP_INTENSITY_PGA_G.items())))
+    p.add_argument("--component", choices=excitation.COMPONENTS, default="vertical",
                    help="direction(s) the base moves in (default vertical)")
-    p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
-    p.add_argument("--duration", type=argtypes.positive, default=None,
+    p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear",
+                   help="model variant (default nonlinear)")
+    p.add_argument("--duration", type=argtypes.positive, default=None, metavar="S",
                    help=f"simulated seconds (default: the motion's length + "
-                   f"{S.FREE_VIBRATION_S:g} s of free vibration); a sine or synthetic lasts "
-                   f"--duration, else {S.SINE_DURATION_S:g} s or {S.SYNTHETIC_DURATION_S:g} s")
-    p.add_argument("--rrd", type=Path, default=None, help="write a rerun recording")
-    p.add_argument("--json", type=Path, default=None, help="write the JSON summary")
-    p.add_argument("--plot", type=Path, default=None, help="write a figure (.png, .pdf, .svg)")
+                   f"{sources.FREE_VIBRATION_S:g} s of free vibration); a sine or synthetic "
+                   f"lasts --duration, else {sources.SINE_DURATION_S:g} s or "
+                   f"{sources.SYNTHETIC_DURATION_S:g} s")
+    p.add_argument("--rrd", type=Path, default=None, metavar="PATH",
+                   help="write a rerun recording")
+    p.add_argument("--json", type=Path, default=None, metavar="PATH",
+                   help="write the JSON summary")
+    p.add_argument("--plot", type=Path, default=None, metavar="PATH",
+                   help="write a figure (.png, .pdf, .svg)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> None:
+    """Shake the rig as ``args`` say; write the outputs asked for and print the summary."""
     for path, what in ((args.rrd, "recording"), (args.json, "JSON"), (args.plot, "plot")):
         outputs.check_writable(path, what)
     if args.plot is not None:
         outputs.figure_format(args.plot)
     the_rig = make_rig(variant=args.variant)
     dt = float(the_rig.model.opt.timestep)
-    source = S.Source(args.record, args.fema, args.synthetic, args.sine)
-    loaded = S.load_motion(source, dt, args.duration)
-    pga = args.pga if args.intensity is None else gm.SNIP_INTENSITY_PGA_G[args.intensity]
-    base = S.base_motion(loaded.motion, args.component, loaded.duration_s, dt,
-                       loaded.pga_g if pga is None else pga, loaded.vertical_ratio, loaded.baseline)
-    result = S.shake(the_rig, base)
-    doc = S.summary(the_rig, result)
+    source = sources.Source(args.record, args.fema, args.synthetic, args.sine)
+    loaded = sources.load_motion(source, dt, args.duration)
+    pga = args.pga if args.intensity is None else SNIP_INTENSITY_PGA_G[args.intensity]
+    base = excitation.base_motion(loaded.motion, args.component, loaded.duration_s, dt,
+                                  loaded.pga_g if pga is None else pga, loaded.vertical_ratio,
+                                  loaded.baseline)
+    result = response.shake(the_rig, base)
+    doc = response.summary(the_rig, result)
     if args.rrd is not None:
-        S.record(the_rig, result, args.rrd)
+        shake_outputs.write_recording(the_rig, result, args.rrd)
     if args.plot is not None:
-        S.plot(result, args.plot)
+        shake_outputs.plot(result, args.plot)
     if args.json is not None:
         outputs.write_json(args.json, doc)
     _print(doc, args)
 
 
-def _print(doc: dict[str, Any], args: argparse.Namespace) -> None:
-    d = doc
+def _print(d: dict[str, Any], args: argparse.Namespace) -> None:
+    """Print the summary ``d`` in a few lines, and the files written."""
     print(f"shake {d['record']} ({d['component']}, PGA {d['pga_g']:.3f} g), variant "
           f"{d['variant']}: {d['duration_s']:.2f} s simulated in {d['wall_time_s']:.2f} s")
     print(f"  bridge {d['peak_bridge_mm']:.1f} mm from unloaded ({d['peak_bridge_dynamic_mm']:.2f} "

@@ -1,0 +1,117 @@
+"""The base excitation of a shake: the ground acceleration [m/s^2] on the step grid.
+
+:func:`base_motion` resamples, pads or cuts, baseline-corrects and scales a
+ground motion into a :class:`BaseMotion`, the vertical and horizontal ground
+accelerations that :func:`crane_mj.seismic.response.shake` applies as body
+forces -m a_g. See ``docs/shake.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from crane_mj.common.errors import CraneError
+from crane_mj.seismic.motion import (
+    VERTICAL_TO_HORIZONTAL,
+    GroundMotion,
+    GroundMotionError,
+    integrate,
+)
+
+COMPONENTS: tuple[str, ...] = ("vertical", "horizontal", "both")
+"""Directions the base can move in: z, x along the bridge, or both at once."""
+
+BASELINE_DEGREE = 3
+"""Degree of the acceleration baseline removed from every motion."""
+
+
+@dataclass(frozen=True)
+class BaseMotion:
+    """The ground acceleration that drives the base, on the simulation's step grid.
+
+    ``vertical_m_s2``, ``horizontal_m_s2``: a_gz and a_gx at t_j = j dt_s
+    [m/s^2], zero in a direction the base does not move in; baseline-corrected,
+    scaled. ``pga_g``: the design peak ground acceleration [g] (the horizontal
+    motion's PGA; a record driving the vertical is scaled by ``vertical_ratio``).
+    ``vertical_pga_g``, ``horizontal_pga_g``: the peaks applied [g], None for a
+    direction not driven. ``name``, ``source``: the motion's label and provenance.
+    """
+
+    name: str
+    source: str
+    component: str
+    dt_s: float
+    vertical_m_s2: np.ndarray
+    horizontal_m_s2: np.ndarray
+    pga_g: float
+    vertical_ratio: float
+    vertical_pga_g: float | None
+    horizontal_pga_g: float | None
+
+    @property
+    def duration_s(self) -> float:
+        """Simulated time [s]."""
+        return (self.vertical_m_s2.size - 1) * self.dt_s
+
+    def displacement_m(self) -> np.ndarray:
+        """The base's displacement (x, y, z) at the grid times [m], n x 3, from rest.
+
+        The trapezoid double integral of the corrected acceleration.
+        """
+        out = np.zeros((self.vertical_m_s2.size, 3))
+        for axis, acc in ((0, self.horizontal_m_s2), (2, self.vertical_m_s2)):
+            if np.any(acc):
+                out[:, axis] = integrate(GroundMotion("base", self.dt_s, acc, ""))[1]
+        return out
+
+
+def base_motion(
+    motion: GroundMotion,
+    component: str,
+    duration_s: float,
+    dt_s: float,
+    pga_g: float | None = None,
+    vertical_ratio: float = VERTICAL_TO_HORIZONTAL,
+    baseline: bool = True,
+) -> BaseMotion:
+    """Resample, pad or cut, baseline-correct and scale ``motion`` to drive the base.
+
+    The motion is linearly interpolated onto t_j = j dt_s [s] over
+    [0, duration_s] (zero after its end), baseline-corrected
+    (:data:`BASELINE_DEGREE`) if ``baseline``, and scaled so that its PGA is
+    ``pga_g`` [g] exactly (unscaled if None). The horizontal direction gets
+    that motion, the vertical one ``vertical_ratio`` times it.
+    """
+    if component not in COMPONENTS:
+        raise CraneError(f"unknown component {component!r}; allowed: {', '.join(COMPONENTS)}")
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise CraneError(f"duration must be positive, got {duration_s}")
+    n = int(round(duration_s / dt_s)) + 1
+    t = np.arange(n) * dt_s
+    acc = np.interp(t, motion.time_s, motion.acc_m_s2, right=0.0)
+    try:
+        grid = GroundMotion(motion.name, dt_s, acc, motion.source)
+        corrected = grid.baseline_corrected(BASELINE_DEGREE) if baseline else grid
+        if pga_g is not None:
+            corrected = corrected.scaled_to_pga(pga_g)
+    except GroundMotionError as exc:
+        raise CraneError(str(exc)) from None
+    applied = np.asarray(corrected.acc_m_s2)
+    zero = np.zeros(n)
+    vertical = component in ("vertical", "both")
+    horizontal = component in ("horizontal", "both")
+    return BaseMotion(
+        name=motion.name,
+        source=corrected.source,
+        component=component,
+        dt_s=dt_s,
+        vertical_m_s2=vertical_ratio * applied if vertical else zero,
+        horizontal_m_s2=applied.copy() if horizontal else zero,
+        pga_g=corrected.pga_g,
+        vertical_ratio=vertical_ratio,
+        vertical_pga_g=vertical_ratio * corrected.pga_g if vertical else None,
+        horizontal_pga_g=corrected.pga_g if horizontal else None,
+    )

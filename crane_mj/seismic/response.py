@@ -1,0 +1,164 @@
+"""A shake test and its response: the rig shaken from its hanging equilibrium.
+
+:func:`shake` runs the rig under a
+:class:`~crane_mj.seismic.excitation.BaseMotion` (displacements relative to
+the base [m], accelerations absolute [m/s^2]) into a :class:`ShakeResult`;
+:func:`summary` reduces it to the JSON peaks (mm, microstrain, m/s^2, N, deg
+as their keys say); :func:`cord_angle_deg` is the cord's swing. The
+quantities: ``docs/shake.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from crane_mj.common import stepping
+from crane_mj.paper import criteria
+from crane_mj.rig.compiled import Rig
+from crane_mj.seismic.excitation import BaseMotion
+from crane_mj.seismic.modal import modal_estimate
+
+SUMMARY_KEYS: tuple[str, ...] = (
+    "record",
+    "pga_g",
+    "component",
+    "variant",
+    "duration_s",
+    "peak_bridge_mm",
+    "peak_strain_ue",
+    "peak_trolley_acc_m_s2",
+    "peak_weight_acc_m_s2",
+    "uplift_count",
+    "uplift_total_s",
+    "max_uplift_mm",
+    "slack_count",
+    "peak_cord_tension_n",
+    "weight_swing_deg",
+)
+"""The summary's principal JSON keys, in order (:func:`summary` adds a few more)."""
+
+
+@dataclass
+class ShakeResult:
+    """A shake test's channels.
+
+    ``run``: the rig's channels (displacements relative to the base,
+    accelerations absolute). ``ground_x_m_s2``, ``ground_z_m_s2``: the ground
+    acceleration at the sample times, held over the step leaving each [m/s^2],
+    so that e.g. ``run.trolley_acc - ground_z_m_s2`` is the trolley's
+    acceleration relative to the base. ``base_displacement_m``: the base's
+    displacement at the ``run.qpos`` times, n x 3 [m]. ``base``: the motion.
+    """
+
+    run: stepping.Run
+    base: BaseMotion
+    ground_x_m_s2: np.ndarray
+    ground_z_m_s2: np.ndarray
+    base_displacement_m: np.ndarray
+
+
+def shake(rig: Rig, base: BaseMotion) -> ShakeResult:
+    """Shake ``rig`` from its hanging equilibrium with ``base``.
+
+    The step is ``base.dt_s`` (one step per sample); the model's timestep is
+    restored afterwards, also on error.
+    """
+    model = rig.model
+    nominal_timestep = float(model.opt.timestep)
+    ax, az = base.horizontal_m_s2, base.vertical_m_s2
+    ground = np.column_stack([ax, np.zeros_like(ax), az])
+    try:
+        model.opt.timestep = base.dt_s
+        rig.reset_hanging()
+        run = stepping.run(rig, base.duration_s, 1.0 / base.dt_s, ground)
+    finally:
+        model.opt.timestep = nominal_timestep
+    return ShakeResult(run, base, ax, az, base.displacement_m())
+
+
+def cord_angle_deg(rig: Rig, run: stepping.Run) -> np.ndarray:
+    """Angle of the cord from the vertical at each sample [deg].
+
+    From the cord's end sites: the trolley slides vertically only, the weight
+    along x and z, so the sites' positions are their unloaded positions plus
+    the joint displacements (``run.trolley``, ``run.weight``, ``run.weight_x``).
+    """
+    model = rig.model
+    top = model.site("cord_top_site")
+    bottom = model.site("cord_bottom_site")
+    top0 = model.body("trolley").pos + top.pos
+    bottom0 = model.body("weight").pos + bottom.pos
+    dx = bottom0[0] + run.weight_x - top0[0]
+    dz = (top0[2] + run.trolley) - (bottom0[2] + run.weight)
+    return np.degrees(np.arctan2(np.abs(dx), dz))
+
+
+def _modal_keys(base: BaseMotion) -> dict[str, Any]:
+    """The ``rsa_*`` keys: the modal estimate of the applied vertical motion."""
+    if base.vertical_pga_g is None:
+        return {
+            "rsa_peak_bridge_mm": None,
+            "rsa_method": "none: no vertical ground motion (the lumped model is vertical)",
+        }
+    est = modal_estimate(base.vertical_m_s2, base.dt_s)
+    return {
+        "rsa_peak_bridge_mm": est.cqc_m * 1e3,
+        "rsa_srss_peak_bridge_mm": est.srss_m * 1e3,
+        "rsa_method": (
+            "CQC (SRSS beside) of the 3 modes of the linear lumped model, vertical "
+            "influence vector, the record's own spectrum at each mode's damping "
+            f"({', '.join(f'{z:.3f}' for z in est.damping)}); peak from the hanging "
+            "equilibrium: compare with peak_bridge_dynamic_mm"
+        ),
+    }
+
+
+def summary(rig: Rig, result: ShakeResult) -> dict[str, Any]:
+    """The JSON summary of a shake: :data:`SUMMARY_KEYS` and a few more.
+
+    Peaks over every step: bridge from the unloaded configuration and
+    (``*_dynamic_mm``) from the hanging equilibrium, strain, accelerometers
+    (50 Hz sensor model, and unfiltered), uplifts and cord slacks (counts,
+    durations, sizes), cord tension, swing; for the variant "linear" the
+    modal estimate (``rsa_*``). Definitions: ``docs/shake.md``.
+    """
+    run, base = result.run, result.base
+    bridge0 = float(run.bridge[0])
+    gap = run.trolley - run.bridge
+    uplifts = criteria.separations(run.time, run.bounce > 0)
+    slacks = criteria.separations(run.time, run.cord_tension <= 0.0)
+    trolley_acc = criteria.accelerometer(run.time, run.trolley_acc)
+    weight_acc = criteria.accelerometer(run.time, run.weight_acc)
+    out: dict[str, Any] = {
+        "record": base.name,
+        "pga_g": base.pga_g,
+        "component": base.component,
+        "variant": run.variant,
+        "duration_s": float(run.time[-1]),
+        "peak_bridge_mm": float(np.max(np.abs(run.bridge))) * 1e3,
+        "peak_strain_ue": float(
+            max(np.max(np.abs(run.strain_gauge_1)), np.max(np.abs(run.strain_gauge_2)))
+        ) * 1e6,
+        "peak_trolley_acc_m_s2": float(np.max(np.abs(trolley_acc))),
+        "peak_weight_acc_m_s2": float(np.max(np.abs(weight_acc))),
+        "uplift_count": len(uplifts),
+        "uplift_total_s": float(sum(b - a for a, b in uplifts)),
+        "max_uplift_mm": max(float(np.max(gap)), 0.0) * 1e3 if uplifts else 0.0,
+        "slack_count": len(slacks),
+        "peak_cord_tension_n": float(np.max(run.cord_tension)),
+        "weight_swing_deg": float(np.max(cord_angle_deg(rig, run))),
+        "peak_bridge_dynamic_mm": float(np.max(np.abs(run.bridge - bridge0))) * 1e3,
+        "peak_trolley_acc_unfiltered_m_s2": float(np.max(np.abs(run.trolley_acc))),
+        "peak_weight_acc_unfiltered_m_s2": float(np.max(np.abs(run.weight_acc))),
+        "vertical_pga_g": base.vertical_pga_g,
+        "horizontal_pga_g": base.horizontal_pga_g,
+        "source": base.source,
+        "timestep_s": base.dt_s,
+        "wall_time_s": run.wall_time_s,
+    }
+    if run.variant == "linear":
+        out.update(_modal_keys(base))
+    return out
