@@ -257,6 +257,7 @@ class HuntFill:
     """
 
     def __init__(self, params: HuntParams) -> None:
+        """Start a hunt with ``params`` (checked)."""
         params.check()
         self.params = params
         self._k = 0
@@ -267,6 +268,7 @@ class HuntFill:
 
     @property
     def done(self) -> bool:
+        """Whether the bracket is no wider than the resolution, or the hunt is censored."""
         if self.censored:
             return True
         return self.hi is not None and self.hi - self.lo <= self.params.resolution
@@ -302,8 +304,10 @@ class HuntFill:
 
 @dataclass(frozen=True)
 class HuntResult:
-    """A finished hunt-and-fill: ``capacity`` (None if censored at ``highest_tried``),
-    ``evaluations`` (intensity, verdict) in order.
+    """A finished hunt-and-fill.
+
+    ``capacity``: None if censored at ``highest_tried``; ``evaluations``:
+    (intensity, verdict) in order.
     """
 
     capacity: float | None

@@ -1,31 +1,10 @@
-"""Response spectra of accelerograms and Eurocode 8 elastic design spectra.
+"""Response spectra of accelerograms and Eurocode 8 elastic design spectra [m/s^2].
 
-Oscillator. A linear single-degree-of-freedom oscillator of natural period T
-(circular frequency omega = 2 pi / T) and damping ratio zeta on a base with
-ground acceleration a_g(t) has the relative displacement u(t) of
-
-    u'' + 2 zeta omega u' + omega^2 u = -a_g(t),      u(0) = u'(0) = 0.
-
-Its pseudo-spectral acceleration is PSA(T) = omega^2 max_t |u(t)| [m/s^2]; at
-T = 0 (a rigid oscillator) it is the peak ground acceleration.
-
-Integration. Between two samples the accelerogram is taken as linear, and for
-such an input the oscillator's state advances exactly by the recurrence of
-Nigam and Jennings (1969, "Calculation of response spectra from strong-motion
-earthquake records", BSSA 59(2)):
-
-    x_{i+1} = A x_i + B0 a_i + B1 a_{i+1},     x = (u, u').
-
-Here A, B0 and B1 come from one matrix exponential of the oscillator augmented
-with the linear input (Van Loan's construction), evaluated for all periods at
-once; the recurrence is then the second-order IIR filter it is equivalent to,
-run by :func:`scipy.signal.lfilter` with the initial state that makes the
-oscillator start at rest. It is exact for every time step (no stability limit
-or period-elongation error of a step-by-step integrator).
-
-Design spectra. EN 1998-1:2004 clause 3.2.2.2 (horizontal, Tables 3.2 and 3.3,
-Eqs. 3.2 to 3.6) and clause 3.2.2.3 (vertical, Table 3.4, Eqs. 3.8 to 3.11),
-with the code's recommended values.
+:func:`sdof_response` and :func:`response_spectrum` integrate the damped
+oscillator u'' + 2 zeta omega u' + omega^2 u = -a_g exactly for the
+piecewise-linear record (Nigam-Jennings recurrence, run as an IIR filter);
+:func:`ec8_horizontal` and :func:`ec8_vertical` are EN 1998-1's elastic
+spectra. The methods: ``docs/ground-motions.md``.
 """
 
 from __future__ import annotations
@@ -180,7 +159,8 @@ def response_spectrum(
         periods come from one batched matrix exponential; each period is then
         one pass of :func:`scipy.signal.lfilter` over the record (no Python loop
         over samples). The peak is over the record only: pad the record with
-        zeros (:meth:`GroundMotion.padded`) to include free vibration after it.
+        zeros (:meth:`crane_mj.seismic.motion.GroundMotion.padded`) to include
+        free vibration after it.
     """
     acc = _check_record(acc_m_s2, dt_s)
     _check_damping(damping)
