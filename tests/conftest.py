@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import pytest
 
-from crane_mj.rig import callback, compiled, generator
+from crane_mj.rig import callback, compiled
 
 
 def bare_bridge(xml: str | None = None) -> mujoco.MjModel:
@@ -13,7 +13,7 @@ def bare_bridge(xml: str | None = None) -> mujoco.MjModel:
     gravity, no contact, no cord force, no dampers. The trolley and weight
     float free and exert nothing on the bridge."""
     model = (
-        callback.compile_xml(xml) if xml is not None else compiled.load_model(generator.MODEL_PATH)
+        callback.compile_xml(xml) if xml is not None else compiled.load_model()
     )
     model.opt.gravity[:] = 0.0
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)

@@ -54,8 +54,9 @@ def test_recording_holds_channels_and_scene(drop_files: dict[str, Path]) -> None
     text = str(store.summary())
     for name in stepping.CHANNELS[1:]:
         assert f"/{name} " in text, name
-    for entity in ("/rig/trolley/trolley_frame", "/rig/weight/weight", "/rig/seg_10/seg_10",
-                   "/rig/cord", "/rig/world/guide_rope_0", "/rig/world/pin_support"):
+    for entity in ("/rig/trolley/trolley_frame_visual", "/rig/weight/weight_visual",
+                   "/rig/seg_10/seg_10_visual", "/rig/cord", "/rig/world/guide_rope_0_visual",
+                   "/rig/world/pin_support_visual"):
         assert entity in text, entity
     assert "Transform3D" in text and "sim_time" in text
 

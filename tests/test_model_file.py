@@ -1,9 +1,60 @@
-"""The committed MJCF is what the generator makes from the parameters (not stale)."""
+"""The committed model files are what the generator makes from the parameters (not stale),
+and they are the package's data."""
 
-from crane_mj.rig import generator
+import tomllib
+from pathlib import Path
+
+import mujoco
+
+from crane_mj.rig import callback, generator
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_model_file_is_generated_from_params() -> None:
-    assert generator.MODEL_PATH.read_text() == generator.build_xml(), (
-        "models/crane_rig.xml is stale: run python -m crane_mj.rig.generator"
-    )
+def test_model_files_are_generated_from_params() -> None:
+    for path, text in generator.build().items():
+        assert path.read_text() == text, (
+            f"models/{path.name} is stale: run python -m crane_mj.rig.generator"
+        )
+
+
+def test_scene_includes_the_rig_and_compiles() -> None:
+    assert '<include file="crane_rig.xml"/>' in generator.SCENE_PATH.read_text()
+    with callback.suspended():
+        scene = mujoco.MjModel.from_xml_path(str(generator.SCENE_PATH))
+        rig = mujoco.MjModel.from_xml_path(str(generator.RIG_PATH))
+    assert scene.geom("floor").contype == 0 and scene.geom("floor").conaffinity == 0
+    assert (scene.nbody, scene.njnt, scene.nq, scene.neq, scene.nsensor) == (
+        rig.nbody, rig.njnt, rig.nq, rig.neq, rig.nsensor)
+    assert scene.ngeom == rig.ngeom + 1  # the floor
+
+
+def test_names_are_unique_across_element_kinds() -> None:
+    with callback.suspended():
+        model = mujoco.MjModel.from_xml_path(str(generator.SCENE_PATH))
+    kinds = {"body": model.nbody, "joint": model.njnt, "geom": model.ngeom, "site": model.nsite,
+             "tendon": model.ntendon, "actuator": model.nu, "sensor": model.nsensor,
+             "equality": model.neq, "pair": model.npair, "material": model.nmat,
+             "texture": model.ntex, "camera": model.ncam, "light": model.nlight,
+             "key": model.nkey, "numeric": model.nnumeric}
+    names = [getattr(model, kind)(i).name for kind, count in kinds.items() for i in range(count)]
+    named = [n for n in names if n]
+    assert len(named) == len(set(named)), sorted(n for n in set(named) if named.count(n) > 1)
+
+
+def test_geom_classes() -> None:
+    with callback.suspended():
+        model = mujoco.MjModel.from_xml_path(str(generator.RIG_PATH))
+    for g in range(model.ngeom):
+        geom = model.geom(g)
+        group = 2 if geom.name.endswith("_visual") else 3
+        assert geom.name.endswith(("_visual", "_collision")), geom.name
+        assert geom.group == group and geom.contype == 0 and geom.conaffinity == 0, geom.name
+
+
+def test_every_package_is_in_the_wheel() -> None:
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+                 ["packages"])
+    on_disk = {".".join(p.parent.relative_to(ROOT).parts)
+               for p in (ROOT / "crane_mj").rglob("__init__.py")}
+    assert on_disk | {"crane_mj.models"} == listed

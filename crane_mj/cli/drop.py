@@ -18,7 +18,8 @@ DEFAULT_DROP_RRD = Path("recordings") / "drop.rrd"
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("drop", help="hook-release test: release the held rig, record the channels")
-    p.add_argument("--model", type=Path, default=generator.MODEL_PATH, help="MJCF file of the rig")
+    p.add_argument("--model", type=Path, default=generator.SCENE_PATH,
+                   help="MJCF file of the rig (default: models/scene.xml)")
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
     p.add_argument("--duration", type=argtypes.positive, default=3.0, help="simulated seconds")
     p.add_argument("--rate", type=argtypes.positive, default=P.SAMPLE_RATE_HZ,

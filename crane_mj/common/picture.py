@@ -1,6 +1,6 @@
 """The README's picture of the rig: side view from the model, and a drop test.
 
-``python -m crane_mj.common.picture docs/compiled.png`` draws the MJCF's bridge segments,
+``python -m crane_mj.common.picture docs/rig.png`` draws the MJCF's bridge segments,
 supports, guide ropes, trolley, cord and weight (x-z plane, mm) in the held
 state and at the top of the first bounce, beside the drop test's bridge
 displacement and bounce channel.
@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from crane_mj.common import stepping  # noqa: E402
+from crane_mj.common.recording import VISUAL_GROUP, geom_rgba  # noqa: E402
 from crane_mj.rig import compiled
 
 
@@ -30,7 +31,7 @@ def _draw(ax: plt.Axes, model: mujoco.MjModel, qpos: np.ndarray, alpha: float, l
     for g in range(model.ngeom):
         kind = int(model.geom_type[g])
         if kind not in (int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_CYLINDER),
-                        int(mujoco.mjtGeom.mjGEOM_SPHERE)):
+                        int(mujoco.mjtGeom.mjGEOM_SPHERE)) or model.geom_group[g] != VISUAL_GROUP:
             continue
         name = model.geom(g).name
         if name.startswith("guide_rope"):
@@ -50,9 +51,9 @@ def _draw(ax: plt.Axes, model: mujoco.MjModel, qpos: np.ndarray, alpha: float, l
             angle = 0.0
         x, z = data.geom_xpos[g, 0] * 1e3, data.geom_xpos[g, 2] * 1e3
         rect = Rectangle((x - w, z - h), 2 * w, 2 * h, angle=angle, rotation_point="center",
-                         color=tuple(float(c) for c in model.geom_rgba[g, :3]), alpha=alpha)
+                         color=tuple(float(c) for c in geom_rgba(model, g)[:3]), alpha=alpha)
         ax.add_patch(rect)
-    top, bottom = data.site("cord_top").xpos * 1e3, data.site("cord_bottom").xpos * 1e3
+    top, bottom = data.site("cord_top_site").xpos * 1e3, data.site("cord_bottom_site").xpos * 1e3
     ax.plot([top[0], bottom[0]], [top[2], bottom[2]], color="goldenrod", lw=1.5, alpha=alpha,
             label=label)
 
@@ -84,4 +85,4 @@ def draw(path: Path) -> None:
 
 
 if __name__ == "__main__":
-    draw(Path(sys.argv[1] if len(sys.argv) > 1 else "docs/compiled.png"))
+    draw(Path(sys.argv[1] if len(sys.argv) > 1 else "docs/rig.png"))

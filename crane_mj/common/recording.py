@@ -2,9 +2,9 @@
 
 Everything is logged in columns (``send_columns``) on one ``sim_time``
 timeline: one call per entity, not per sample. The 3D scene is drawn from the
-model: every box or cylinder geom of a moving body, posed by replaying the
-recorded qpos through MuJoCo's kinematics; the static geoms (supports, guide
-ropes, floor) once. The trolley is coloured red while it bounces.
+model: every visual geom (group 2: box, cylinder or sphere) of a moving body,
+posed by replaying the recorded qpos through MuJoCo's kinematics; the static
+geoms (supports, guide ropes) once. The trolley is coloured red while it bounces.
 
 Units at this edge: scene in metres, strain in microstrain, displacements in
 millimetres, accelerations in m/s^2, forces in N.
@@ -62,8 +62,18 @@ def _geom_shape(model: mujoco.MjModel, g: int) -> tuple[str, np.ndarray] | None:
     return None
 
 
+VISUAL_GROUP = 2
+"""The geom group of the drawn geoms (the MJCF's class ``visual``)."""
+
+
+def geom_rgba(model: mujoco.MjModel, g: int) -> np.ndarray:
+    """Colour of geom ``g`` (RGBA, 0 to 1): its material's, or its own without one."""
+    mat = model.geom_matid[g]
+    return model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[g]
+
+
 def _rgba(model: mujoco.MjModel, g: int) -> tuple[int, int, int, int]:
-    return tuple(int(round(255 * c)) for c in model.geom_rgba[g])  # type: ignore[return-value]
+    return tuple(int(round(255 * c)) for c in geom_rgba(model, g))  # type: ignore[return-value]
 
 
 def _log_shape(rec: rr.RecordingStream, path: str, shape: str, size: np.ndarray, color) -> None:
@@ -100,7 +110,7 @@ def log_scene(
     n = len(run.time)
     xpos = np.empty((n, model.ngeom, 3))
     xmat = np.empty((n, model.ngeom, 9))
-    site_top, site_bottom = model.site("cord_top").id, model.site("cord_bottom").id
+    site_top, site_bottom = model.site("cord_top_site").id, model.site("cord_bottom_site").id
     cord = np.empty((n, 2, 3))
     for i in range(n):
         scratch.qpos[:] = run.qpos[i]
@@ -116,7 +126,7 @@ def log_scene(
     trolley_body = model.body("trolley").id
     for g in range(model.ngeom):
         shape = _geom_shape(model, g)
-        if shape is None:
+        if shape is None or model.geom_group[g] != VISUAL_GROUP:
             continue
         name = model.geom(g).name or f"geom_{g}"
         path = f"/rig/{model.body(model.geom_bodyid[g]).name}/{name}"

@@ -1,0 +1,1 @@
+"""The rig's MJCF files (crane_rig.xml, scene.xml), shipped as package data."""
