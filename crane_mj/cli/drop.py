@@ -17,6 +17,7 @@ DEFAULT_DROP_RRD = Path("recordings") / "drop.rrd"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``crane-mj drop``."""
     p = sub.add_parser("drop", help="hook-release test: release the held rig, record the channels")
     p.add_argument("--model", type=Path, default=generator.SCENE_PATH,
                    help="MJCF file of the rig (default: models/scene.xml)")
@@ -33,6 +34,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> None:
+    """Release the held rig, write the recording and the files asked for, print the summary."""
     from crane_mj.common import recording, stepping
     from crane_mj.rig import compiled
 
@@ -63,7 +65,7 @@ def run(args: argparse.Namespace) -> None:
     summary["bounce_s"] = float(off.sum() / step_rate)
     summary["first_liftoff_s"] = float(full.time[np.argmax(off)]) if off.any() else float("nan")
     summary["metrics"] = four
-    recording.record(the_rig, run, rrd, spawn=args.spawn)
+    recording.write_run(the_rig, run, rrd, spawn=args.spawn)
     if args.csv:
         outputs.write_csv(args.csv, columns)
     if args.json:

@@ -7,7 +7,7 @@ posed by replaying the recorded qpos through MuJoCo's kinematics; the static
 geoms (supports, guide ropes) once. The trolley is coloured red while it bounces.
 
 Units at this edge: scene in metres, strain in microstrain, displacements in
-millimetres, accelerations in m/s^2, forces in N.
+millimetres, accelerations in m/s^2, forces in N. Entry point: :func:`write_run`.
 """
 
 from __future__ import annotations
@@ -174,7 +174,7 @@ def log_channels(
             )
 
 
-def record(
+def write_run(
     rig: Rig,
     run: Run,
     rrd_path: Path | None,
@@ -182,9 +182,10 @@ def record(
     extra: dict[str, dict[str, np.ndarray]] | None = None,
     base_offset_m: np.ndarray | None = None,
 ) -> None:
-    """Write ``run`` to ``rrd_path`` (atomically: a temporary file renamed at the
-    end) and/or stream it to a spawned viewer. ``extra`` adds panels:
-    ``{panel: {channel: values}}``.
+    """Write ``run`` to the recording ``rrd_path`` and/or stream it to a spawned viewer.
+
+    The file is written atomically (a temporary file renamed at the end).
+    ``extra`` adds panels: ``{panel: {channel: values}}``.
     """
     extra = extra or {}
     bp = blueprint(tuple(extra))

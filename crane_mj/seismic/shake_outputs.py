@@ -49,7 +49,7 @@ def write_recording(rig: Rig, result: ShakeResult, path: Path) -> None:
     if result.base.horizontal_pga_g is not None:
         ground["ground_acc_x_m_s2"] = result.ground_x_m_s2[::k]
     run = replace(result.run, variant=f"shake-{result.run.variant}").every(k)
-    recording.record(
+    recording.write_run(
         rig, run, path, extra={"ground": ground},
         base_offset_m=result.base_displacement_m[::k],
     )
