@@ -9,6 +9,7 @@ import pytest
 
 from crane_mj.paper import criteria
 from crane_mj.rig import params as P
+from crane_mj.rig import registry
 
 RATE_HZ = 10_000.0
 
@@ -194,7 +195,7 @@ def test_criteria_on_synthetic_record() -> None:
 
 def test_cutoff_is_the_project_constant() -> None:
     assert P.ACCELEROMETER_CUTOFF_HZ == 50.0
-    assert any(p.key == "accelerometer_cutoff_Hz" for p in P.registry())
+    assert any(p.key == "accelerometer_cutoff_Hz" for p in registry.registry())
 
 
 @pytest.mark.parametrize(

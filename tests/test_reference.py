@@ -12,7 +12,7 @@ from scipy.linalg import expm, solve
 from scipy.optimize import brentq
 
 from crane_mj.paper import criteria, reference
-from crane_mj.rig import cord, identify, variants
+from crane_mj.rig import cordlaw, identify, variants
 from crane_mj.rig import params as P
 
 G = P.GRAVITY_M_S2
@@ -94,8 +94,10 @@ def test_force_laws(variant: str) -> None:
     for e in (-0.05, 0.05, 0.12):
         tension = cord_law(e)[0]
         if v.cord_law:
-            expected = float(cord.tension(e)) if v.one_sided_contact else math.copysign(
-                float(cord.tension(abs(e))), e)
+            law = cordlaw.CordLaw.from_params()
+            slack = cordlaw.Mode.LAW_SLACK
+            expected = float(law.tension_array(e, slack)) if v.one_sided_contact else \
+                math.copysign(float(law.tension_array(abs(e), slack)), e)
         elif v.one_sided_contact:
             expected = reference.switched_spring(e, P.CORD_LINEAR_N_M)[0]
         else:

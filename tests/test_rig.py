@@ -8,8 +8,11 @@ import pytest
 
 from crane_mj.common import stepping
 from crane_mj.common.errors import SimulationDivergedError
-from crane_mj.rig import callback, compiled, cord
+from crane_mj.rig import callback, compiled, cordlaw
 from crane_mj.rig import params as P
+
+LAW = cordlaw.CordLaw.from_params()
+SLACK = cordlaw.Mode.LAW_SLACK
 
 
 @pytest.fixture(scope="module")
@@ -22,9 +25,9 @@ def test_cord_law_sample_points() -> None:
     x = np.array([-0.01, 0.0, 0.050, 0.082, 0.100, 0.1423])
     expected = [0.0, 0.0, 0.87 * 50, 0.87 * 82, (0.34 + 2.5 * np.exp(-2.0)) * 100,
                 (0.34 + 2.5 * np.exp(-0.02 * 142.3)) * 142.3]
-    np.testing.assert_allclose(cord.tension(x), expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(LAW.tension_array(x, SLACK), expected, rtol=1e-12, atol=1e-12)
     # the paper's physical linearization, 0.68 N/mm, is the mean of C3 and y(142.3 mm)
-    assert cord.equivalent_linear_stiffness() == pytest.approx(P.CORD_LINEAR_N_M, abs=5.0)
+    assert LAW.equivalent_linear_stiffness() == pytest.approx(P.CORD_LINEAR_N_M, abs=5.0)
 
 
 @pytest.mark.parametrize("variant,elongations", [
@@ -39,8 +42,8 @@ def test_callback_applies_the_law(variant: str, elongations: tuple[float, ...]) 
     for x in elongations:
         r.data.qpos[wz] = base - x
         mujoco.mj_forward(r.model, r.data)
-        law = float(np.sign(x) * cord.tension(abs(x))) if variant != "nonlinear" else float(
-            cord.tension(x))
+        law = float(np.sign(x) * LAW.tension_array(abs(x), SLACK)) if variant != "nonlinear" \
+            else float(LAW.tension_array(x, SLACK))
         assert -r.data.actuator_force[0] == pytest.approx(law, rel=1e-9, abs=1e-9)
 
 
@@ -52,7 +55,8 @@ def test_measured_contact_stiffness() -> None:
     penetration = -r.data.contact[0].dist
     stiffness = force / penetration
     print(f"contact: {force:.3f} N over {penetration * 1e6:.3f} um = {stiffness:.4g} N/m")
-    assert force == pytest.approx(P.TROLLEY_MASS_KG * P.GRAVITY_M_S2 + cord.tension(0.1423),
+    assert force == pytest.approx(P.TROLLEY_MASS_KG * P.GRAVITY_M_S2
+                                  + LAW.tension_array(0.1423, SLACK),
                                   rel=1e-3)
     assert stiffness == pytest.approx(P.CONTACT_STIFFNESS_N_M, rel=0.02)
 
@@ -72,7 +76,7 @@ def test_bilateral_contact_stiffness() -> None:
         assert rows.size == 1
         return float(r.data.efc_force[rows[0]])
 
-    load = P.TROLLEY_MASS_KG * P.GRAVITY_M_S2 + cord.tension(0.1423)
+    load = P.TROLLEY_MASS_KG * P.GRAVITY_M_S2 + LAW.tension_array(0.1423, SLACK)
     compression = r.model.tendon_length0[lever] - r.data.ten_length[lever]
     pushing = row_force()
     print(f"bilateral: {pushing:.3f} N over {compression * 1e6:.3f} um")

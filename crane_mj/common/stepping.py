@@ -34,8 +34,9 @@ import mujoco
 import numpy as np
 
 from crane_mj.common.errors import CraneError, SimulationDivergedError
+from crane_mj.rig import cordlaw
 from crane_mj.rig import params as P
-from crane_mj.rig.compiled import Rig, cord_tension
+from crane_mj.rig.compiled import Rig
 
 CHANNELS: tuple[str, ...] = (
     "time_s",
@@ -147,9 +148,11 @@ def _offset(model: mujoco.MjModel, spec: int, part: int) -> int:
 
 def _diverged(model: mujoco.MjModel, data: mujoco.MjData, states: np.ndarray,
               first_step: int, t0: float) -> None:
-    """Raise if the chunk of ``states`` (rows after steps first_step + 1, ...)
-    holds a value that is not finite or above MuJoCo's mjMAXVAL, or MuJoCo warned
-    of an instability (then at the chunk's end if no row shows it).
+    """Raise SimulationDivergedError if a chunk of steps diverged.
+
+    Divergence: a row of ``states`` (rows after steps first_step + 1, ...) holds
+    a value that is not finite or above MuJoCo's mjMAXVAL, or MuJoCo warned of an
+    instability (then at the chunk's end if no row shows it).
     """
     bad = np.flatnonzero(~(np.abs(states) < mujoco.mjMAXVAL).all(axis=1))  # NaN or huge
     warned = any(data.warning[w].number for w in _UNSTABLE)
@@ -168,9 +171,10 @@ def advance(
     every: int = 1,
     ground_m_s2: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Step ``data`` from its current state and record ``samples`` samples, one
-    every ``every`` steps: (qpos at the sample times, samples x nq; the sensor
-    vector of the step leaving each sample, samples x nsensordata).
+    """Step ``data`` from its current state and record ``samples`` samples.
+
+    One sample every ``every`` steps: (qpos at the sample times, samples x nq;
+    the sensor vector of the step leaving each sample, samples x nsensordata).
 
     ``ground_m_s2``: the base's acceleration (x, y, z) at each step's start,
     (samples - 1) * every + 1 rows [m/s^2], applied as the body force -m a_g on
@@ -284,12 +288,12 @@ def _channels(
         trolley_acc=_sensor(model, sensors, "trolley_acc")[:, 2] - g + ground_z,
         weight_acc=_sensor(model, sensors, "weight_acc")[:, 2] - g + ground_z,
         bridge=_sensor(model, sensors, "midspan_pos")[:, 2] - ref["midspan"],
-        trolley=_sensor(model, sensors, "trolley_z")[:, 0].copy(),
-        weight=_sensor(model, sensors, "weight_z")[:, 0].copy(),
-        cord_tension=cord_tension(rig.variant, model, _sensor(model, sensors, "cord_length")[:, 0]),
+        trolley=_sensor(model, sensors, "trolley_z_pos")[:, 0].copy(),
+        weight=_sensor(model, sensors, "weight_z_pos")[:, 0].copy(),
+        cord_tension=cordlaw.tension_in_model(model, _sensor(model, sensors, "cord_length")[:, 0]),
         contact_force=contact,
         qpos=qpos,
-        weight_x=_sensor(model, sensors, "weight_x")[:, 0].copy(),
+        weight_x=_sensor(model, sensors, "weight_x_pos")[:, 0].copy(),
         wall_time_s=wall,
         steps=steps,
         timestep_s=float(model.opt.timestep),

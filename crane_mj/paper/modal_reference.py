@@ -34,7 +34,7 @@ e = X2 - X3, T(e), exactly as in :mod:`crane_mj.paper.reference`:
 i.e. the damper mu to ground acts on the midspan velocity and the damper mu
 between trolley and bridge on the midspan's relative velocity, as in the lumped
 model (and as the replica's ``damper_ground`` and ``trolley_bridge`` tendons).
-EI is :func:`crane_mj.identify.identified`'s ``EI_N_m2``, the one value the
+EI is :func:`crane_mj.rig.identify.identified`'s ``EI_N_m2``, the one value the
 lumped c1 comes from; m_b, L, m2, m3, mu and g are :mod:`crane_mj.rig.params`'.
 
 K = 1 is NOT the lumped model: its modal mass is m_b/2 (lumped: 17/35 m_b,
@@ -45,7 +45,7 @@ midspan compliance converges to the exact L^3/(48 EI) (sum over odd n of
 2/(n^4 pi^4) = 1/48) and the self-weight deflection to 5 m_b g L^3/(384 EI).
 
 Initial state (the choice of this module): the trolley and the weight are the
-reference's (:func:`crane_mj.reference.initial_state`: X2 = -69.3 mm, X3 = X2
+reference's (:func:`crane_mj.paper.reference.initial_state`: X2 = -69.3 mm, X3 = X2
 minus the variant's held cord elongation, at rest). The bridge starts at rest
 in the static shape of the beam under the held loads: its self-weight plus,
 at midspan, the trolley's weight m2 g and the variant's held cord tension
@@ -73,9 +73,9 @@ default keeps the single identified EI of the lumped c1).
 
 Integration: scipy's Radau IIA with the analytic Jacobian, at the reference's
 tolerances, sampled at ``sample_rate_hz`` (criteria need at least
-metrics.MIN_SAMPLE_RATE_HZ) by the dense output; accelerations X2'', X3'' are
+criteria.MIN_SAMPLE_RATE_HZ) by the dense output; accelerations X2'', X3'' are
 the right-hand side at the samples. The result is a
-:class:`crane_mj.reference.ReferenceResult` with ``bridge_m`` = X1, the
+:class:`crane_mj.paper.reference.ReferenceResult` with ``bridge_m`` = X1, the
 midspan displacement.
 """
 
@@ -147,8 +147,10 @@ class ModalBeam:
         return float(self.midspan @ q)
 
     def static_coordinates(self, point_load_N: float, self_weight: bool = True) -> np.ndarray:
-        """Static modal coordinates q_n = F_n / k_n [m] under a DOWNWARD midspan
-        load ``point_load_N`` [N] and, if ``self_weight``, the beam's own weight.
+        """Static modal coordinates q_n = F_n / k_n [m].
+
+        Under a DOWNWARD midspan load ``point_load_N`` [N] and, if
+        ``self_weight``, the beam's own weight.
         """
         force = -point_load_N * self.midspan
         if self_weight:
@@ -157,8 +159,10 @@ class ModalBeam:
 
 
 def beam(modes: int = DEFAULT_MODES, EI_N_m2: float | None = None) -> ModalBeam:
-    """The rig's bridge in its first ``modes`` symmetric modes; EI [N m^2] the
-    identified one (:func:`crane_mj.identify.identified`) unless given.
+    """The rig's bridge in its first ``modes`` symmetric modes.
+
+    EI [N m^2]: the identified one (:func:`crane_mj.rig.identify.identified`)
+    unless given.
     """
     if modes < 1:
         raise ValueError(f"modes must be at least 1, got {modes}")
@@ -172,9 +176,10 @@ def beam(modes: int = DEFAULT_MODES, EI_N_m2: float | None = None) -> ModalBeam:
 
 
 def held_point_load_N(variant: str, switch: str = "arctan") -> float:
-    """Downward midspan load of ``variant``'s held state [N]: the trolley's weight
-    plus the variant's cord tension at its held elongation (``switch`` as in
-    :func:`crane_mj.reference.force_laws`).
+    """Downward midspan load of ``variant``'s held state [N].
+
+    The trolley's weight plus the variant's cord tension at its held elongation
+    (``switch`` as in :func:`crane_mj.paper.reference.force_laws`).
     """
     _, cord_law = reference.force_laws(variant, switch)
     x0 = reference.initial_state(variant)
@@ -184,16 +189,19 @@ def held_point_load_N(variant: str, switch: str = "arctan") -> float:
 def static_midspan_m(
     variant: str, modes: int = DEFAULT_MODES, EI_N_m2: float | None = None
 ) -> float:
-    """Midspan displacement [m] (up positive) of the beam's linear statics under
-    ``variant``'s held loads (:func:`held_point_load_N` plus self-weight).
+    """Midspan displacement [m] (up positive) of the beam's linear held statics.
+
+    Under ``variant``'s held loads (:func:`held_point_load_N` plus self-weight).
     """
     b = beam(modes, EI_N_m2)
     return b.midspan_m(b.static_coordinates(held_point_load_N(variant)))
 
 
 def static_EI_N_m2(modes: int = DEFAULT_MODES) -> float:
-    """The EI [N m^2] for which the modal beam's linear held statics with the
-    cord law (69.0 N) deflects exactly the paper's 69.3 mm: 1.1 % stiffer than
+    """The EI [N m^2] that makes the modal beam's held state static.
+
+    With the cord law (69.0 N) its linear statics deflect exactly the paper's
+    69.3 mm: 1.1 % stiffer than
     the identified EI (which makes the replica's geometrically exact chain
     static there). A sensitivity option (``EI_N_m2=`` of :func:`simulate`),
     for a start that is static like the replica's; not the default.
@@ -210,7 +218,7 @@ def initial_state(
 
     The bridge is in its static shape under the held loads, scaled to the
     paper's X1(0) = -69.3 mm if ``scale_to_paper`` (see the module docstring);
-    X2, X3 are :func:`crane_mj.reference.initial_state`'s. ``EI_N_m2`` as in
+    X2, X3 are :func:`crane_mj.paper.reference.initial_state`'s. ``EI_N_m2`` as in
     :func:`beam`.
     """
     b = beam(modes, EI_N_m2)
@@ -301,9 +309,9 @@ def simulate(
     :func:`initial_state` (``scale_to_paper`` as there) and samples every
     channel at ``sample_rate_hz`` [Hz] from t = 0 inclusive. ``bridge_m`` is the
     midspan displacement X1 [m]; the other channels are as in
-    :class:`crane_mj.reference.ReferenceResult`. ``switch``: the one-sided
+    :class:`crane_mj.paper.reference.ReferenceResult`. ``switch``: the one-sided
     spring law of the contact and the linear cord, the paper's ``arctan`` or
-    the replica's ``sharp`` C max(x, 0) (:data:`crane_mj.reference.SWITCHES`).
+    the replica's ``sharp`` C max(x, 0) (:data:`crane_mj.paper.reference.SWITCHES`).
     ``EI_N_m2``: the bridge's bending stiffness [N m^2], the identified one
     unless given (e.g. :func:`static_EI_N_m2`).
     """
@@ -331,8 +339,9 @@ def simulate(
 def linear_system_matrices(
     modes: int = DEFAULT_MODES,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(M [kg], C [kg/s], K [N/m], f [N]) of the linear model ("linear", model 1)
-    for u = [q_1..q_K, X2, X3]: M u'' + C u' + K u = f, f the constant gravity
+    """(M [kg], C [kg/s], K [N/m], f [N]) of the linear model ("linear", model 1).
+
+    For u = [q_1..q_K, X2, X3]: M u'' + C u' + K u = f, f the constant gravity
     forces (generalized self-weight, -m2 g, -m3 g). Written out independently of
     :func:`simulate`'s right-hand side, as its check.
     """

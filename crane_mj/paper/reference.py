@@ -13,7 +13,7 @@ down), the cord elongation e = X2 - X3 and the cord tension T(e) [N]
     m3 X3'' =  T + mu (X2' - X3') - m3 g
 
 c1 [N/m] and m1 [kg] are the identified bridge stiffness and modal mass
-(:func:`crane_mj.identify.identified`); m2, m3, mu = 5 kg/s and g come from
+(:func:`crane_mj.rig.identify.identified`); m2, m3, mu = 5 kg/s and g come from
 :mod:`crane_mj.rig.params`. The three dampers act always, whether or not the
 contact or the cord is engaged, as in the paper.
 
@@ -51,7 +51,7 @@ MathCAD solver) with the analytic Jacobian; output sampled at
 output, accelerations X2'', X3'' evaluated from the right-hand side at the
 samples (the coordinate accelerations a zeroed accelerometer reads). The
 comparison criteria need the accelerations sampled at
-metrics.MIN_SAMPLE_RATE_HZ or faster, so that the contact ringing does not
+criteria.MIN_SAMPLE_RATE_HZ or faster, so that the contact ringing does not
 alias into the accelerometer's passband.
 """
 
@@ -65,7 +65,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.linalg import eigh
 
-from crane_mj.rig import cord, identify, variants
+from crane_mj.rig import cordlaw, identify, variants
 from crane_mj.rig import params as P
 
 DEFAULT_RTOL = 1e-6
@@ -112,8 +112,9 @@ class ReferenceResult:
         weight_m: np.ndarray, trolley_acc_m_s2: np.ndarray, weight_acc_m_s2: np.ndarray,
         switch: str = "arctan",
     ) -> ReferenceResult:
-        """The channels of a run from its displacements and accelerations: the
-        contact force and cord tension by ``variant``'s force laws, and the bounce.
+        """The channels of a run from its displacements and accelerations.
+
+        The contact force and cord tension by ``variant``'s force laws, and the bounce.
         """
         contact, cord_law = force_laws(variant, switch)
         penetration = bridge_m - trolley_m
@@ -127,7 +128,8 @@ class ReferenceResult:
 
 
 def switched_spring(x: float, stiffness_N_m: float) -> tuple[float, float]:
-    """The paper's one-sided spring: force c(x) x with the arctan switch
+    """The paper's one-sided spring: force c(x) x with the arctan switch c(x).
+
     c(x) = C/pi arctan(k x) + C/2, k = params.SWITCH_K_1_M [1/m].
 
     Returns (force [N], slope [N/m]) at deformation x [m] (positive = engaged).
@@ -149,25 +151,17 @@ def _linear_spring(stiffness_N_m: float) -> ForceLaw:
     return law
 
 
-def _cord_law_slope(x: float) -> float:
-    """dT/dx [N/m] of the cord law T = y(x) x of Eq. 1 at elongation x [m]."""
-    if x <= 0.0:
-        return 0.0
-    if x <= P.CORD_D_M:
-        return P.CORD_C3_N_M
-    decay = math.exp(-P.CORD_C_1_M * x)
-    return P.CORD_A_N_M + P.CORD_B_N_M * decay * (1.0 - P.CORD_C_1_M * x)
+_CORD = cordlaw.CordLaw.from_params()
+"""The rig's cord: Eq. 1 and the linear cord's stiffness."""
 
 
-def _cord_one_sided(x: float) -> tuple[float, float]:
-    """Cord law, slack below zero elongation: (y(x) x [N], slope [N/m])."""
-    return cord.tension_scalar(x), _cord_law_slope(x)
+def _cord(mode: cordlaw.Mode) -> ForceLaw:
+    """The cord in ``mode`` (:mod:`crane_mj.rig.cordlaw`): (tension [N], slope [N/m])."""
 
+    def law(x: float) -> tuple[float, float]:
+        return _CORD.tension(x, mode), _CORD.slope(x, mode)
 
-def _cord_bilateral(x: float) -> tuple[float, float]:
-    """Cord law on |x|, odd in x (pushes in compression): (y(|x|) x [N], slope [N/m])."""
-    magnitude = abs(x)
-    return math.copysign(cord.tension_scalar(magnitude), x), _cord_law_slope(magnitude)
+    return law
 
 
 SWITCHES: tuple[str, ...] = ("arctan", "sharp")
@@ -194,18 +188,21 @@ def _one_sided(stiffness_N_m: float, switch: str = "arctan") -> ForceLaw:
 
 
 def force_laws(variant: str, switch: str = "arctan") -> tuple[ForceLaw, ForceLaw]:
-    """(contact law N(p), cord law T(e)) of ``variant``; each maps a
-    deformation [m] to (force [N], slope [N/m]). ``switch``: the one-sided
-    spring law (:data:`SWITCHES`), for the one-sided contact and linear cord.
+    """(contact law N(p), cord law T(e)) of ``variant``.
+
+    Each maps a deformation [m] to (force [N], slope [N/m]). The cord law is
+    :mod:`crane_mj.rig.cordlaw`'s. ``switch``: the one-sided spring law
+    (:data:`SWITCHES`), for the one-sided contact and linear cord.
     """
     v = variants.get(variant)
     if v.one_sided_contact:
         contact = _one_sided(P.CONTACT_STIFFNESS_N_M, switch)
-        cord_law = _cord_one_sided if v.cord_law else _one_sided(P.CORD_LINEAR_N_M, switch)
     else:
         contact = _linear_spring(P.CONTACT_STIFFNESS_N_M)
-        cord_law = _cord_bilateral if v.cord_law else _linear_spring(P.CORD_LINEAR_N_M)
-    return contact, cord_law
+    mode = cordlaw.Mode.of(v)
+    if mode == cordlaw.Mode.LINEAR_SLACK:
+        return contact, _one_sided(_CORD.linear_N_m, switch)
+    return contact, _cord(mode)
 
 
 def initial_state(variant: str) -> np.ndarray:
@@ -224,8 +221,9 @@ def _masses() -> tuple[float, float, float, float]:
 def _system(
     variant: str, switch: str = "arctan"
 ) -> tuple[Callable[[float, np.ndarray], np.ndarray], Callable[[float, np.ndarray], np.ndarray]]:
-    """Right-hand side f(t, y) and its Jacobian df/dy for the state
-    y = [X1, X2, X3, X1', X2', X3'] of ``variant``.
+    """Right-hand side f(t, y) and its Jacobian df/dy of ``variant``.
+
+    The state is y = [X1, X2, X3, X1', X2', X3'].
     """
     contact, cord_law = force_laws(variant, switch)
     c1, m1, m2, m3 = _masses()
@@ -295,15 +293,16 @@ def simulate(
 
 
 def linear_system_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mass [kg], damping [kg/s] and stiffness [N/m] matrices (M, C, K) of the
-    linear model ("linear", model 1) for u = [X1, X2, X3]: M u'' + C u' + K u
+    """Mass [kg], damping [kg/s] and stiffness [N/m] matrices (M, C, K) of model 1.
+
+    The linear model ("linear") for u = [X1, X2, X3]: M u'' + C u' + K u
     = -g M [1, 1, 1]. Dampers mu on X1', X1' - X2', X2' - X3'; springs c1 to
     ground, C2 between bridge and trolley, 680 N/m between trolley and weight.
     """
     c1, m1, m2, m3 = _masses()
     mu = P.DAMPING_KG_S
     c2 = P.CONTACT_STIFFNESS_N_M
-    c3 = P.CORD_LINEAR_N_M
+    c3 = _CORD.linear_N_m
     mass = np.diag([m1, m2, m3])
     damping = mu * np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 1.0]])
     stiffness = np.array([[c1 + c2, -c2, 0.0], [-c2, c2 + c3, -c3], [0.0, -c3, c3]])

@@ -25,14 +25,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from crane_mj.common.errors import CraneError
-from crane_mj.rig import callback, cord, generator, variants
-from crane_mj.rig import params as P
+from crane_mj.rig import callback, cordlaw, generator, variants
 
 
-def load_model(path: Path | str = generator.MODEL_PATH) -> mujoco.MjModel:
+def load_model(path: Path | str = generator.SCENE_PATH) -> mujoco.MjModel:
     """Compile an MJCF file; a missing or malformed file is a one-line CraneError."""
     path = Path(path)
     if not path.is_file():
@@ -48,7 +46,7 @@ def load_model(path: Path | str = generator.MODEL_PATH) -> mujoco.MjModel:
         ("joint", "weight_z"),
         ("tendon", "cord"),
         ("tendon", "trolley_bridge"),
-        ("actuator", "cord_law"),
+        ("actuator", cordlaw.ACTUATOR),
         ("equality", "hook"),
         ("sensor", "contact_force"),
     ):
@@ -80,6 +78,7 @@ class Rig:
 
     @property
     def hook_id(self) -> int:
+        """Index of the ``hook`` equality (the thread holding the weight)."""
         return self.model.equality("hook").id
 
     def reset_held(self) -> None:
@@ -106,24 +105,23 @@ class Rig:
         """Heights [m] of the displacement references in the unloaded configuration."""
         scratch = mujoco.MjData(self.model)
         mujoco.mj_kinematics(self.model, scratch)
-        return {"midspan": float(scratch.site("midspan").xpos[2])}
+        return {"midspan": float(scratch.site("midspan_site").xpos[2])}
 
     @property
     def segment_length_m(self) -> float:
+        """Length of one bridge segment [m]."""
         return _numeric(self.model, "segment_length")
 
     @property
     def section_height_m(self) -> float:
+        """Height of the bar's section [m] (curvature to surface strain)."""
         return _numeric(self.model, "section_height")
 
 
 def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
     """Set the model's contact and cord switches for ``variant`` (in place)."""
     cord_id = model.tendon("cord").id
-    act_id = model.actuator("cord_law").id
-    modes = {(True, True): callback.MODE_SLACK, (True, False): callback.MODE_ABSOLUTE,
-             (False, True): callback.MODE_LINEAR_SLACK, (False, False): callback.MODE_LINEAR_BOTH}
-    model.actuator_biasprm[act_id, 1] = modes[variant.cord_law, variant.one_sided_contact]
+    cordlaw.Mode.of(variant).write(model)
     model.tendon_stiffness[cord_id] = 0.0
     contact_bit = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     if variant.one_sided_contact:
@@ -133,7 +131,7 @@ def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
     model.eq_active0[model.equality("bilateral_contact").id] = not variant.one_sided_contact
 
 
-def make_rig(path: Path | str = generator.MODEL_PATH, variant: str = "nonlinear") -> Rig:
+def make_rig(path: Path | str = generator.SCENE_PATH, variant: str = "nonlinear") -> Rig:
     """Load the rig, apply the variant, install the cord callback, reset to held."""
     try:
         chosen = variants.get(variant)
@@ -146,20 +144,3 @@ def make_rig(path: Path | str = generator.MODEL_PATH, variant: str = "nonlinear"
     rig.reset_held()
     return rig
 
-
-def cord_tension(
-    variant: variants.Variant, model: mujoco.MjModel, length_m: np.ndarray
-) -> np.ndarray:
-    """Elastic cord tension [N] from the cord tendon's length, by the variant's law.
-
-    Positive in tension; negative (compression) only for the bilateral variants.
-    """
-    rest = float(model.actuator_biasprm[model.actuator("cord_law").id, 0])
-    x = np.asarray(length_m) - rest
-    if variant.cord_law:
-        if variant.one_sided_contact:
-            return cord.tension(x)
-        return np.sign(x) * cord.tension(np.abs(x))
-    if variant.one_sided_contact:
-        return P.CORD_LINEAR_N_M * np.maximum(x, 0.0)
-    return P.CORD_LINEAR_N_M * x

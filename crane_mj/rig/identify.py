@@ -22,7 +22,7 @@ from functools import cache
 
 import numpy as np
 
-from crane_mj.rig import cord
+from crane_mj.rig import cordlaw
 from crane_mj.rig import params as P
 
 
@@ -106,17 +106,23 @@ def chain_statics(
     return ChainStatics(phi, nodes_x, nodes_z, float(deflection))
 
 
+def _law_tension_N(elongation_m: float) -> float:
+    """Tension [N] of the rig's cord law (Eq. 1, slack below zero) at elongation [m]."""
+    return float(cordlaw.CordLaw.from_params().tension_array(elongation_m, cordlaw.Mode.LAW_SLACK))
+
+
 def held_point_load_N(cord_tension_N: float) -> float:
     """Downward load on the bridge at midspan: trolley weight plus cord tension [N]."""
     return P.TROLLEY_MASS_KG * P.GRAVITY_M_S2 + cord_tension_N
 
 
 def beam_theory_EI() -> float:
-    """EI [N m^2] from linear Euler-Bernoulli theory of the held state: midspan
-    deflection P L^3/(48 EI) + 5 w L^4/(384 EI). The starting guess of the
+    """EI [N m^2] from linear Euler-Bernoulli theory of the held state.
+
+    Midspan deflection P L^3/(48 EI) + 5 w L^4/(384 EI). The starting guess of the
     exact identification, and the comparison for its geometric nonlinearity.
     """
-    load = held_point_load_N(float(cord.tension(P.HELD_CORD_ELONGATION_LAW_M)))
+    load = held_point_load_N(_law_tension_N(P.HELD_CORD_ELONGATION_LAW_M))
     weight = P.BRIDGE_MASS_KG * P.GRAVITY_M_S2
     return P.SPAN_M**3 * (load / 48.0 + 5.0 * weight / 384.0) / P.HELD_BRIDGE_DEFLECTION_M
 
@@ -134,7 +140,7 @@ class Identified:
 @cache
 def identified(segments: int | None = None) -> Identified:
     """Identify EI so that the chain's held state deflects exactly 69.3 mm."""
-    tension = float(cord.tension(P.HELD_CORD_ELONGATION_LAW_M))
+    tension = _law_tension_N(P.HELD_CORD_ELONGATION_LAW_M)
     load = held_point_load_N(tension)
     EI = beam_theory_EI()
     for _ in range(100):
@@ -151,8 +157,9 @@ def identified(segments: int | None = None) -> Identified:
 
 
 def first_bending_frequency_hz(EI: float) -> float:
-    """First bending frequency of the bare simply supported beam,
-    (pi^2/L^2) sqrt(EI/(rho A)) / (2 pi) [Hz].
+    """First bending frequency of the bare simply supported beam [Hz].
+
+    (pi^2/L^2) sqrt(EI/(rho A)) / (2 pi).
     """
     rho_a = P.BRIDGE_MASS_KG / P.SPAN_M
     return math.pi / (2.0 * P.SPAN_M**2) * math.sqrt(EI / rho_a)
@@ -163,4 +170,4 @@ def free_hanging_cord_elongation_m() -> float:
     from scipy.optimize import brentq
 
     target = P.WEIGHT_MASS_KG * P.GRAVITY_M_S2
-    return float(brentq(lambda x: float(cord.tension(x)) - target, 1e-9, 1.0, xtol=1e-15))
+    return float(brentq(lambda x: _law_tension_N(x) - target, 1e-9, 1.0, xtol=1e-15))

@@ -2,18 +2,15 @@
 
 This module is the one place that holds a number of the rig. Three sources:
 
-- ``paper``: published in Gavrilov (2016), restated in ``shared/spec/rig.md``;
+- ``paper``: published in Gavrilov (2016);
 - ``identified``: derived from published numbers by a documented computation
   (see :mod:`crane_mj.rig.identify` and ``docs/identification.md``);
 - ``chosen``: a modelling choice of this project, justified by a test or a
   benchmark named in its note.
 
-Identified values are computed, never typed in: :func:`registry` evaluates them.
+Identified values are computed, never typed in: :func:`crane_mj.rig.registry.registry`
+evaluates them. This module imports nothing: every other module may read it.
 """
-
-from __future__ import annotations
-
-from dataclasses import dataclass
 
 # --- paper -----------------------------------------------------------------
 SPAN_M = 1.520
@@ -92,11 +89,11 @@ measurement:
 """
 SAMPLE_RATE_HZ = 5000.0
 """Default recording sample rate of the channels [Hz]: every step (the
-accelerometer model, :func:`crane_mj.metrics.accelerometer`, needs at least
-``metrics.MIN_SAMPLE_RATE_HZ``)."""
+accelerometer model, :func:`crane_mj.paper.criteria.accelerometer`, needs at
+least ``criteria.MIN_SAMPLE_RATE_HZ``)."""
 ACCELEROMETER_CUTOFF_HZ = 50.0
 """Cutoff of the accelerometer channels' low-pass (zero-phase 4th-order
-Butterworth, :func:`crane_mj.metrics.accelerometer`) [Hz]. Chosen: a typical
+Butterworth, :func:`crane_mj.paper.criteria.accelerometer`) [Hz]. Chosen: a typical
 bandwidth of a rig accelerometer and its conditioning; identical for every
 variant and solver."""
 CORD_REST_LENGTH_M = 0.30
@@ -104,56 +101,3 @@ CORD_REST_LENGTH_M = 0.30
 WHEEL_RADIUS_M = 0.015
 """Radius of the trolley's contact wheel (a sphere geom) [m]; geometry only."""
 
-
-@dataclass(frozen=True)
-class Parameter:
-    """One parameter: its value in SI units, unit, source and a short note."""
-
-    key: str
-    value: float
-    unit: str
-    source: str
-    note: str
-
-
-def registry() -> list[Parameter]:
-    """All parameters of the rig, identified ones evaluated now."""
-    from crane_mj.rig import identify
-
-    ident = identify.identified()
-    p = Parameter
-    return [
-        p("span_m", SPAN_M, "m", "paper", "pin to roller"),
-        p("bridge_mass_kg", BRIDGE_MASS_KG, "kg", "paper", "distributed along the span"),
-        p("trolley_mass_kg", TROLLEY_MASS_KG, "kg", "paper", "with accelerometer"),
-        p("weight_mass_kg", WEIGHT_MASS_KG, "kg", "paper", "with accelerometer"),
-        p("contact_stiffness_N_m", CONTACT_STIFFNESS_N_M, "N/m", "paper", "C2"),
-        p("damping_kg_s", DAMPING_KG_S, "kg/s", "paper", "mu, on each relative velocity"),
-        p("cord_a_N_m", CORD_A_N_M, "N/m", "paper", "Eq. 1"),
-        p("cord_b_N_m", CORD_B_N_M, "N/m", "paper", "Eq. 1"),
-        p("cord_c_1_m", CORD_C_1_M, "1/m", "paper", "Eq. 1"),
-        p("cord_d_m", CORD_D_M, "m", "paper", "Eq. 1"),
-        p("cord_C3_N_m", CORD_C3_N_M, "N/m", "paper", "Eq. 1"),
-        p("cord_linear_N_m", CORD_LINEAR_N_M, "N/m", "paper", "equivalent linear"),
-        p("switch_k_1_m", SWITCH_K_1_M, "1/m", "paper", "arctan switch sharpness"),
-        p("held_bridge_deflection_m", HELD_BRIDGE_DEFLECTION_M, "m", "paper", "X1(0)"),
-        p("held_cord_elongation_law_m", HELD_CORD_ELONGATION_LAW_M, "m", "paper", "models 2, 4"),
-        p("held_cord_elongation_linear_m", HELD_CORD_ELONGATION_LINEAR_M, "m", "paper",
-          "models 1, 3"),
-        p("EI_N_m2", ident.EI_N_m2, "N m^2", "identified",
-          "held state static at 69.3 mm (geometrically exact chain)"),
-        p("c1_N_m", ident.c1_N_m, "N/m", "identified", "48 EI / L^3, midspan point stiffness"),
-        p("m1_kg", ident.m1_kg, "kg", "identified", "17/35 of the bridge mass (Rayleigh)"),
-        p("held_cord_tension_N", ident.held_cord_tension_N, "N", "identified",
-          "cord law at 142.3 mm"),
-        p("gravity_m_s2", GRAVITY_M_S2, "m/s^2", "chosen", "MuJoCo default"),
-        p("segments", SEGMENTS, "-", "chosen", "tests/test_beam.py"),
-        p("section_width_m", SECTION_WIDTH_M, "m", "chosen", "10 x 12 mm bar"),
-        p("section_height_m", SECTION_HEIGHT_M, "m", "chosen", "strain = curvature h/2"),
-        p("timestep_s", TIMESTEP_S, "s", "chosen", "benchmarks/timestep_convergence.py"),
-        p("sample_rate_Hz", SAMPLE_RATE_HZ, "Hz", "chosen", "recording rate"),
-        p("accelerometer_cutoff_Hz", ACCELEROMETER_CUTOFF_HZ, "Hz", "chosen",
-          "accelerometer bandwidth, crane_mj.paper.criteria"),
-        p("cord_rest_length_m", CORD_REST_LENGTH_M, "m", "chosen", "geometry only"),
-        p("wheel_radius_m", WHEEL_RADIUS_M, "m", "chosen", "geometry only"),
-    ]

@@ -1,14 +1,13 @@
 """The paper's four models of the rig, as solver-neutral switches.
 
-Gavrilov (2016) compares four variants of one three-mass model (see
-``shared/spec/rig.md``, "The lumped model"). They differ in two independent
-choices, held here so that every solver (the lumped reference of
+Gavrilov (2016) compares four variants of one three-mass model. They differ
+in two independent choices, held here so that every solver (the lumped reference of
 :mod:`crane_mj.paper.reference`, the MuJoCo replica) reads them from one place:
 
 - ``one_sided_contact``: the trolley-bridge contact pushes only (the paper's
   "geometric nonlinearity"); otherwise it is a bilateral spring of C2;
 - ``cord_law``: the cord follows the stiffness law of Eq. 1
-  (:mod:`crane_mj.rig.cord`, the "physical nonlinearity"); otherwise it is the
+  (:mod:`crane_mj.rig.cordlaw`, the "physical nonlinearity"); otherwise it is the
   equivalent linear spring of 0.68 N/mm.
 
 A one-sided contact goes with a one-sided cord (the cord law is zero when
@@ -62,7 +61,8 @@ def get(name: str) -> Variant:
 
 
 def held_cord_elongation_m(variant: str | Variant) -> float:
-    """Cord elongation of the paper's held initial state for ``variant`` [m]:
+    """Cord elongation of the paper's held initial state for ``variant`` [m].
+
     142.3 mm with the cord law (models 2 and 4), 118.9 mm with the linear cord
     (models 1 and 3).
     """
