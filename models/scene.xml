@@ -3,19 +3,21 @@
 
      The rig of crane_rig.xml on a floor, lit and framed for a viewer. The cord
      carries force only with crane_mj's callback (see crane_rig.xml):
-       crane-mj view                                  the rig held, Enter releases it
-       python -m mujoco.viewer --mjcf=models/scene.xml   the stock viewer, no cord force -->
+       crane-mj view                                    the rig held, Enter releases it
+       python -m mujoco.viewer --mjcf=models/scene.xml  the stock viewer, no cord force -->
 <mujoco model="crane_rig scene">
   <include file="crane_rig.xml"/>
 
   <!-- the free camera looks at the middle of the rig, from far enough to see all of
        it (the 1000 m lever's site would otherwise set the extent) -->
-  <statistic center="0.76 0 -0.2125" extent="1.3"/>
+  <statistic center="0.76 0 -0.2125" extent="1.6"/>
 
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
     <rgba haze="0.15 0.25 0.35 1"/>
     <global azimuth="90" elevation="-15" offwidth="1280" offheight="720"/>
+    <!-- contact force arrows: 2 mm per N -->
+    <map force="0.002"/>
   </visual>
 
   <asset>

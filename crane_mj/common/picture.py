@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from crane_mj.common import stepping  # noqa: E402
-from crane_mj.common.recording import VISUAL_GROUP, geom_rgba  # noqa: E402
+from crane_mj.common.appearance import VISUAL_GROUP, geom_rgba  # noqa: E402
 from crane_mj.rig import compiled
 
 

@@ -20,6 +20,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from crane_mj.common.appearance import VISUAL_GROUP, geom_rgba
 from crane_mj.common.errors import CraneError
 from crane_mj.common.stepping import Run
 from crane_mj.rig.compiled import Rig
@@ -60,16 +61,6 @@ def _geom_shape(model: mujoco.MjModel, g: int) -> tuple[str, np.ndarray] | None:
     if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
         return "sphere", size[:1].copy()
     return None
-
-
-VISUAL_GROUP = 2
-"""The geom group of the drawn geoms (the MJCF's class ``visual``)."""
-
-
-def geom_rgba(model: mujoco.MjModel, g: int) -> np.ndarray:
-    """Colour of geom ``g`` (RGBA, 0 to 1): its material's, or its own without one."""
-    mat = model.geom_matid[g]
-    return model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[g]
 
 
 def _rgba(model: mujoco.MjModel, g: int) -> tuple[int, int, int, int]:
