@@ -30,7 +30,7 @@ def _static_deflection(model: mujoco.MjModel) -> float:
     data.xfrc_applied[mid, 2] = -LOAD_N
     mujoco.mj_step(model, data, 8000)
     assert np.abs(data.qvel).max() < 1e-7
-    return -float(data.site("midspan").xpos[2])
+    return -float(data.site("midspan_site").xpos[2])
 
 
 def _first_frequency(model: mujoco.MjModel) -> float:
@@ -43,12 +43,12 @@ def _first_frequency(model: mujoco.MjModel) -> float:
     data = mujoco.MjData(model)
     for i, angle in enumerate(statics.hinge_angles):
         data.qpos[model.joint("pin" if i == 0 else f"bend_{i}").qposadr[0]] = angle
-    data.qpos[model.joint("roller").qposadr[0]] = statics.nodes_x[-1] - P.SPAN_M
+    data.qpos[model.joint("roller_x").qposadr[0]] = statics.nodes_x[-1] - P.SPAN_M
     steps = int(round(0.6 / model.opt.timestep))
     z = np.empty(steps)
     for k in range(steps):
         mujoco.mj_step(model, data)
-        z[k] = data.site("midspan").xpos[2]
+        z[k] = data.site("midspan_site").xpos[2]
     t = (np.arange(steps) + 1) * model.opt.timestep
     s = np.sign(z)
     idx = np.flatnonzero(s[1:] != s[:-1])
