@@ -71,14 +71,15 @@
     </default>
   </default>
   <worldbody>
-    <geom name="pin_support_visual" class="visual" type="box"
-          pos="0 0 -0.428"
+    <geom name="pin_support_visual" class="visual" type="box" pos="0 0 -0.428"
           size="0.02 0.03 0.422" material="dark_steel"/>
     <geom name="roller_support_visual" class="visual" type="box"
-          pos="1.52 0 -0.438"
-          size="0.02 0.03 0.412" material="dark_steel"/>
-    <geom name="guide_rope_0_visual" class="visual" type="cylinder" size="0.0015" fromto="0.7 0.035 -0.85 0.7 0.035 0.45" material="rope"/>
-    <geom name="guide_rope_1_visual" class="visual" type="cylinder" size="0.0015" fromto="0.82 0.035 -0.85 0.82 0.035 0.45" material="rope"/>
+          pos="1.52 0 -0.438" size="0.02 0.03 0.412"
+          material="dark_steel"/>
+    <geom name="guide_rope_0_visual" class="visual" type="cylinder" size="0.0015"
+          fromto="0.7 0.035 -0.85 0.7 0.035 0.45" material="rope"/>
+    <geom name="guide_rope_1_visual" class="visual" type="cylinder" size="0.0015"
+          fromto="0.82 0.035 -0.85 0.82 0.035 0.45" material="rope"/>
     <!-- the ground end of the damper_ground tendon, 1 m below midspan -->
     <site name="ground_anchor_site" pos="0.76 0 -1" size="0.003"/>
     <body name="seg_0" pos="0 0 0">
@@ -279,8 +280,10 @@
          crane_mj's callback. biasprm = L0 [m], mode, a [N/m], b [N/m], c [1/m],
          d [m], C3 [N/m], k [N/m]: x = cord length - L0, the law of Eq. 1
          T = (a + b exp(-c x)) x above x = d and C3 x below, k the linear cord.
-         mode, set by crane_mj per variant: 1 nonlinear, 2 linear-geometry, 3 linear-stiffness, 4 linear; the cord of a one-sided
-         variant carries no force slack, a bilateral one's pushes compressed -->
+         mode, set by crane_mj per variant:
+           1 nonlinear, 2 linear-geometry, 3 linear-stiffness, 4 linear;
+         the cord of a one-sided variant carries no force slack, a bilateral
+         one's pushes compressed -->
     <general name="cord_law" tendon="cord" gaintype="fixed" gainprm="0" biastype="user"
              biasprm="0.3 1 340 2500 20 0.082 870 680"/>
   </actuator>
@@ -304,9 +307,12 @@
   </sensor>
   <!-- qpos in the model's joint order; sets the states crane_mj starts from -->
   <keyframe>
-    <!-- held (hook on), static: the cord law at 142.3 mm of cord; the nonlinear and linear-geometry variants start here -->
+    <!-- held (hook on), static: the cord law at 142.3 mm of cord; the nonlinear and
+         linear-geometry variants start here -->
     <key name="held_law" qpos="0.137093508138 -0.00251703360271 -0.00502206283803 -0.00751588478453 -0.00999918696185 -0.0124725039906 -0.0149361757944 -0.0173903072816 -0.0198347295176 -0.0222689624832 -0.0246921796123 -0.0249355431805 -0.0224877836388 -0.0200290177169 -0.0175601013481 -0.0150815334732 -0.0125934926831 -0.0100958756793 -0.00758833735006 -0.00507033235823 -0.00254115822893 -0.00764794076439 -0.0693087681594 0 -0.211608768159"/>
-    <!-- held: the same bridge and trolley, the weight at 118.9 mm of cord; the linear-stiffness and linear variants start here (the paper's initial state, not static) -->
+    <!-- held: the same bridge and trolley, the weight at 118.9 mm of cord; the
+         linear-stiffness and linear variants start here (the paper's initial state,
+         not static) -->
     <key name="held_linear" qpos="0.137093508138 -0.00251703360271 -0.00502206283803 -0.00751588478453 -0.00999918696185 -0.0124725039906 -0.0149361757944 -0.0173903072816 -0.0198347295176 -0.0222689624832 -0.0246921796123 -0.0249355431805 -0.0224877836388 -0.0200290177169 -0.0175601013481 -0.0150815334732 -0.0125934926831 -0.0100958756793 -0.00758833735006 -0.00507033235823 -0.00254115822893 -0.00764794076439 -0.0693087681594 0 -0.188208768159"/>
     <!-- hook off, static under the weight, cord law: the rest before a shake -->
     <key name="hanging_law" qpos="0.0723771930567 -0.00135277737262 -0.00269273107556 -0.00401997906857 -0.00533462047974 -0.00663672955303 -0.00792635013008 -0.00920349065047 -0.0104681196579 -0.0117201618035 -0.0129594943397 -0.0129937514679 -0.0117509852249 -0.010495509729 -0.00922744884877 -0.00794687867168 -0.00665383104629 -0.00534829761797 -0.00403023436434 -0.00269956663929 -0.00135619473819 -0.00212101068108 -0.0365191688123 0 -0.0661746860536"/>

@@ -11,6 +11,7 @@ model. Units: SI. Entry points: :data:`SCENE_PATH`, :func:`build`, :func:`main`.
 from __future__ import annotations
 
 import sys
+import textwrap
 from importlib import resources
 from pathlib import Path
 
@@ -78,7 +79,8 @@ def _keyframes_xml(model: mujoco.MjModel) -> str:
     lines = ["  <!-- qpos in the model's joint order; sets the states crane_mj starts from -->",
              "  <keyframe>"]
     for name, qpos in frames.items():
-        lines.append(f"    <!-- {notes[name]} -->")
+        lines.append(textwrap.fill(notes[name], 86, initial_indent="    <!-- ",
+                                   subsequent_indent="         ", break_on_hyphens=False) + " -->")
         lines.append(f'    <key name="{name}" qpos="{mjcf_text.vec(*qpos)}"/>')
     lines.append("  </keyframe>")
     return "\n".join(lines)

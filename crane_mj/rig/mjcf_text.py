@@ -104,11 +104,12 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     # biasprm of the cord actuator: the cord law, with slack (see crane_mj.rig.cordlaw)
     bias = vec(*cordlaw.CordLaw.from_params().biasprm(cordlaw.Mode.LAW_SLACK))
     ropes = "\n".join(
-        f'    <geom name="guide_rope_{j}_visual" class="visual" type="cylinder" size="0.0015"'
-        f' fromto="{vec(P.SPAN_M / 2 + sx, ys, FLOOR_Z_M)} {vec(P.SPAN_M / 2 + sx, ys, 0.45)}"'
-        ' material="rope"/>'
-        for j, sx in enumerate((-ROPE_OFFSET_X_M, ROPE_OFFSET_X_M))
+        f'    <geom name="guide_rope_{j}_visual" class="visual" type="cylinder" size="0.0015"\n'
+        f'          fromto="{vec(x, ys, FLOOR_Z_M)} {vec(x, ys, 0.45)}" material="rope"/>'
+        for j, x in enumerate((P.SPAN_M / 2 - ROPE_OFFSET_X_M, P.SPAN_M / 2 + ROPE_OFFSET_X_M))
     )
+    pin_half = (-FLOOR_Z_M - half_h) / 2  # the supports' half heights, floor to bar
+    roller_half = pin_half - 0.01
     bilateral_variants = " and ".join(v for v in variants.VARIANTS
                                       if not variants.get(v).one_sided_contact)
     modes = ", ".join(f"{int(cordlaw.Mode.of(variants.get(v)))} {v}" for v in variants.VARIANTS)
@@ -184,12 +185,11 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     </default>
   </default>
   <worldbody>
-    <geom name="pin_support_visual" class="visual" type="box"
-          pos="{vec(0, 0, (FLOOR_Z_M - half_h) / 2)}"
-          size="{vec(0.02, 0.03, (-FLOOR_Z_M - half_h) / 2)}" material="dark_steel"/>
+    <geom name="pin_support_visual" class="visual" type="box" pos="{vec(0, 0, -half_h - pin_half)}"
+          size="{vec(0.02, 0.03, pin_half)}" material="dark_steel"/>
     <geom name="roller_support_visual" class="visual" type="box"
-          pos="{vec(P.SPAN_M, 0, (FLOOR_Z_M - half_h - 0.02) / 2)}"
-          size="{vec(0.02, 0.03, (-FLOOR_Z_M - half_h - 0.02) / 2)}" material="dark_steel"/>
+          pos="{vec(P.SPAN_M, 0, FLOOR_Z_M + roller_half)}" size="{vec(0.02, 0.03, roller_half)}"
+          material="dark_steel"/>
 {ropes}
     <!-- the ground end of the damper_ground tendon, {_f(DAMPER_LEVER_M)} m below midspan -->
     <site name="ground_anchor_site" pos="{vec(P.SPAN_M / 2, 0, -DAMPER_LEVER_M)}" size="0.003"/>
@@ -284,8 +284,10 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
          crane_mj's callback. biasprm = L0 [m], mode, a [N/m], b [N/m], c [1/m],
          d [m], C3 [N/m], k [N/m]: x = cord length - L0, the law of Eq. 1
          T = (a + b exp(-c x)) x above x = d and C3 x below, k the linear cord.
-         mode, set by crane_mj per variant: {modes}; the cord of a one-sided
-         variant carries no force slack, a bilateral one's pushes compressed -->
+         mode, set by crane_mj per variant:
+           {modes};
+         the cord of a one-sided variant carries no force slack, a bilateral
+         one's pushes compressed -->
     <general name="cord_law" tendon="cord" gaintype="fixed" gainprm="0" biastype="user"
              biasprm="{bias}"/>
   </actuator>
