@@ -25,9 +25,9 @@ import time
 from pathlib import Path
 
 from crane_mj import cli
-from crane_mj.campaign import core as C
-from crane_mj.seismic import groundmotion as gm
-from crane_mj.seismic import shake
+from crane_mj.campaign.outdir import FRAGILITY_JSON, JOURNAL
+from crane_mj.seismic import sources
+from crane_mj.seismic.fema import fema_record
 
 LEVELS = ("0.25", "0.5", "0.75", "1", "1.5", "2", "3", "4")
 """Design PGAs [g] (the vertical motion is 0.90 of each)."""
@@ -37,7 +37,7 @@ RECORDS = 44
 
 def report(out: Path, workers: int) -> None:
     """Measured per-run figures from the journal; an extrapolation if unfinished."""
-    with open(out / C.JOURNAL) as handle:
+    with open(out / JOURNAL) as handle:
         rows = list(csv.DictReader(handle))
     total = RECORDS * len(LEVELS)
     sim = sum(float(r["duration_s"]) for r in rows)
@@ -47,8 +47,8 @@ def report(out: Path, workers: int) -> None:
           f"time per run (one worker's view)")
     if len(rows) < total:
         records = {r["record_key"] for r in rows}
-        whole = len(LEVELS) * sum(gm.fema_record(i, "far-field").duration_s
-                                  + shake.FREE_VIBRATION_S for i in range(RECORDS))
+        whole = len(LEVELS) * sum(fema_record(i, "far-field").duration_s
+                                  + sources.FREE_VIBRATION_S for i in range(RECORDS))
         print(f"EXTRAPOLATION (not a measurement): the whole campaign simulates {whole:.0f} s; "
               f"at the measured {wall / sim:.3f} wall s per simulated s per worker and "
               f"{workers} workers: {whole * wall / sim / workers / 60:.1f} min "
@@ -56,6 +56,7 @@ def report(out: Path, workers: int) -> None:
 
 
 def main() -> None:
+    """Run (or resume) the campaign, then report what was measured."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("/tmp/crane_fema_44x8"))
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
@@ -76,7 +77,7 @@ def main() -> None:
           f"runs excluded); load average {os.getloadavg()[0]:.2f}")
     report(args.out, args.workers)
     if code == 0:
-        fit = json.loads((args.out / C.FRAGILITY_JSON).read_text())["fit"]
+        fit = json.loads((args.out / FRAGILITY_JSON).read_text())["fit"]
         print(f"fragility: {fit}")
 
 

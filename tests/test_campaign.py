@@ -4,6 +4,7 @@ Dask cluster, resume after a kill, and one-line errors for bad input."""
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import os
@@ -17,9 +18,13 @@ import numpy as np
 import pytest
 
 from crane_mj import cli
-from crane_mj.campaign import core as C
+from crane_mj.campaign.definition import model_digest
+from crane_mj.campaign.journal import run_key
+from crane_mj.campaign.outdir import FRAGILITY_JSON, FRAGILITY_PNG, JOURNAL, MANIFEST, RESULTS
+from crane_mj.campaign.runner import COLUMNS, PEAK_KEYS, first_period_s, intensity_g
+from crane_mj.cli import campaign as campaign_cli
 from crane_mj.rig.compiled import make_rig
-from crane_mj.seismic import shake, spectra
+from crane_mj.seismic import excitation, response, sources, spectra
 
 DURATION = "2"
 STRIPES = ["--suite", "synthetic:2", "--im", "pga", "--limit-state", "strain:800",
@@ -41,8 +46,8 @@ def _physics(path: Path) -> list[list[str]]:
 
 
 def _journal_keys(out: Path) -> list[tuple[str, str]]:
-    with open(out / C.JOURNAL) as handle:
-        return [C.run_key(r["record_key"], float(r["im_g"])) for r in csv.DictReader(handle)]
+    with open(out / JOURNAL) as handle:
+        return [run_key(r["record_key"], float(r["im_g"])) for r in csv.DictReader(handle)]
 
 
 @pytest.fixture(scope="module")
@@ -61,50 +66,50 @@ def ida_reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_stripes_rows_fit_and_outputs(stripes_two_workers: Path) -> None:
     out = stripes_two_workers
-    with open(out / C.RESULTS) as handle:
+    with open(out / RESULTS) as handle:
         rows = list(csv.DictReader(handle))
-    assert tuple(rows[0]) == C.COLUMNS and len(rows) == 2 * 3
+    assert tuple(rows[0]) == COLUMNS and len(rows) == 2 * 3
     assert [(r["record_key"], float(r["im_g"])) for r in rows] == [
         (f"synthetic:{s}", x) for s in (0, 1) for x in (0.3, 0.6, 0.9)]
     for r in rows:
         assert float(r["im_applied_g"]) == pytest.approx(float(r["im_g"]), rel=1e-12)
         assert int(r["exceeded"]) == (float(r["peak_strain_ue"]) >= 800.0)
-    doc = json.loads((out / C.FRAGILITY_JSON).read_text())
+    doc = json.loads((out / FRAGILITY_JSON).read_text())
     counts = [s["exceeded"] for s in doc["stripes"]]
     assert counts == [sum(int(r["exceeded"]) for r in rows if float(r["im_g"]) == x)
                       for x in (0.3, 0.6, 0.9)]
-    assert (out / C.FRAGILITY_PNG).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert json.loads((out / C.MANIFEST).read_text())["levels_g"] == [0.3, 0.6, 0.9]
+    assert (out / FRAGILITY_PNG).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads((out / MANIFEST).read_text())["levels_g"] == [0.3, 0.6, 0.9]
 
 
 def test_a_row_is_the_shake_of_that_record_at_that_intensity(stripes_two_workers: Path) -> None:
     """One row against crane-mj shake's public functions, called here directly."""
-    with open(stripes_two_workers / C.RESULTS) as handle:
+    with open(stripes_two_workers / RESULTS) as handle:
         row = next(r for r in csv.DictReader(handle) if r["record_key"] == "synthetic:1"
                    and float(r["im_g"]) == 0.6)
     rig = make_rig(variant="nonlinear")
     dt = float(rig.model.opt.timestep)
-    loaded = shake.load_motion(shake.Source(synthetic=1), dt, float(DURATION))
-    base = shake.base_motion(loaded.motion, "vertical", loaded.duration_s, dt, 0.6,
+    loaded = sources.load_motion(sources.Source(synthetic=1), dt, float(DURATION))
+    base = excitation.base_motion(loaded.motion, "vertical", loaded.duration_s, dt, 0.6,
                              loaded.vertical_ratio, loaded.baseline)
-    doc = shake.summary(rig, shake.shake(rig, base))
-    for key in C.PEAK_KEYS:
+    doc = response.summary(rig, response.shake(rig, base))
+    for key in PEAK_KEYS:
         expected = doc[key]
         assert (row[key] == "" if expected is None else float(row[key]) == expected), key
-    psa = spectra.response_spectrum(base.vertical_m_s2, dt, np.array([C.first_period_s()]), 0.05)
-    assert C.intensity_g(base, "sa-t1") == pytest.approx(psa[0] / 9.80665, rel=1e-12)
+    psa = spectra.response_spectrum(base.vertical_m_s2, dt, np.array([first_period_s()]), 0.05)
+    assert intensity_g(base, "sa-t1") == pytest.approx(psa[0] / 9.80665, rel=1e-12)
 
 
 def test_same_results_with_one_worker(stripes_two_workers: Path, tmp_path: Path) -> None:
     assert _run(STRIPES, tmp_path, "--workers", "1") == 0
-    assert _physics(tmp_path / C.RESULTS) == _physics(stripes_two_workers / C.RESULTS)
-    assert (tmp_path / C.FRAGILITY_JSON).read_bytes() == \
-        (stripes_two_workers / C.FRAGILITY_JSON).read_bytes()
+    assert _physics(tmp_path / RESULTS) == _physics(stripes_two_workers / RESULTS)
+    assert (tmp_path / FRAGILITY_JSON).read_bytes() == \
+        (stripes_two_workers / FRAGILITY_JSON).read_bytes()
 
 
 def test_ida_capacities_are_bracketed_to_the_resolution(ida_reference: Path) -> None:
-    doc = json.loads((ida_reference / C.FRAGILITY_JSON).read_text())
-    with open(ida_reference / C.RESULTS) as handle:
+    doc = json.loads((ida_reference / FRAGILITY_JSON).read_text())
+    with open(ida_reference / RESULTS) as handle:
         rows = list(csv.DictReader(handle))
     assert doc["fit"]["n"] == 2 and len(doc["records"]) == 2
     for rec in doc["records"]:
@@ -128,7 +133,7 @@ def test_resume_after_a_kill(ida_reference: Path, tmp_path: Path) -> None:
            "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
-    journal = out / C.JOURNAL
+    journal = out / JOURNAL
     deadline = time.monotonic() + 60
     try:
         while time.monotonic() < deadline and proc.poll() is None:
@@ -140,13 +145,13 @@ def test_resume_after_a_kill(ida_reference: Path, tmp_path: Path) -> None:
         proc.wait()
     done_before = len(_journal_keys(out))
     total = len(_journal_keys(ida_reference))
-    assert 3 <= done_before < total and not (out / C.FRAGILITY_JSON).exists()
+    assert 3 <= done_before < total and not (out / FRAGILITY_JSON).exists()
     assert _run(IDA, out, "--workers", "2") == 0
     keys = _journal_keys(out)
     assert len(keys) == len(set(keys)) == total
-    assert _physics(out / C.RESULTS) == _physics(ida_reference / C.RESULTS)
-    assert (out / C.FRAGILITY_JSON).read_bytes() == \
-        (ida_reference / C.FRAGILITY_JSON).read_bytes()
+    assert _physics(out / RESULTS) == _physics(ida_reference / RESULTS)
+    assert (out / FRAGILITY_JSON).read_bytes() == \
+        (ida_reference / FRAGILITY_JSON).read_bytes()
 
 
 def test_rerun_of_a_finished_campaign_runs_nothing_and_drops_a_torn_line(
@@ -154,13 +159,13 @@ def test_rerun_of_a_finished_campaign_runs_nothing_and_drops_a_torn_line(
 ) -> None:
     out = tmp_path / "copy"
     out.mkdir()
-    for name in (C.MANIFEST, C.JOURNAL):
+    for name in (MANIFEST, JOURNAL):
         (out / name).write_bytes((ida_reference / name).read_bytes())
-    with open(out / C.JOURNAL, "a") as handle:
+    with open(out / JOURNAL, "a") as handle:
         handle.write("synthetic:0,kanai-tajimi seed 0,0.9")  # a write cut by a kill
     assert _run(IDA, out, "--workers", "1") == 0
-    assert (out / C.JOURNAL).read_bytes() == (ida_reference / C.JOURNAL).read_bytes()
-    assert _physics(out / C.RESULTS) == _physics(ida_reference / C.RESULTS)
+    assert (out / JOURNAL).read_bytes() == (ida_reference / JOURNAL).read_bytes()
+    assert _physics(out / RESULTS) == _physics(ida_reference / RESULTS)
     assert "theta" in capsys.readouterr().out
 
 
@@ -179,9 +184,9 @@ def test_dask_local_cluster_gives_the_same_results(stripes_two_workers: Path,
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=None) as cluster:
         assert _run(STRIPES, tmp_path, "--scheduler", cluster.scheduler_address) == 0
-    assert _physics(tmp_path / C.RESULTS) == _physics(stripes_two_workers / C.RESULTS)
-    assert (tmp_path / C.FRAGILITY_JSON).read_bytes() == \
-        (stripes_two_workers / C.FRAGILITY_JSON).read_bytes()
+    assert _physics(tmp_path / RESULTS) == _physics(stripes_two_workers / RESULTS)
+    assert (tmp_path / FRAGILITY_JSON).read_bytes() == \
+        (stripes_two_workers / FRAGILITY_JSON).read_bytes()
 
 
 # --- bad input ----------------------------------------------------------------------------
@@ -202,26 +207,40 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], args: list[str]) -> str:
 @pytest.mark.parametrize(("change", "message"), [
     (("--suite", "peer-nga"), "unknown suite"),
     (("--suite", "synthetic:0"), "unknown suite"),
-    (("--im", "pgv"), "unknown intensity measure"),
+    (("--im", "pgv"), ("invalid choice", "'pgv'", "pga", "sa-t1")),
     (("--limit-state", "collapse"), "unknown limit state"),
     (("--limit-state", "strain:-5"), "unknown limit state"),
     (("--levels", "0.3", "0.3", "0.9"), "strictly increasing"),
     (("--levels", "0.9", "0.3"), "strictly increasing"),
-    (("--method", "cloud"), "unknown method"),
+    (("--method", "cloud"), ("invalid choice", "'cloud'", "ida", "stripes")),
+    (("--levels", "0.3,0.3", "0.9"), "strictly increasing"),
+    (("--levels", "0.3,,0.9"), "empty item"),
+    (("--workers", "0"), "must be >= 1"),
     (("--scheduler", "localhost"), "bad scheduler address"),
 ])
 def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                   change: tuple[str, ...], message: str) -> None:
+                   change: tuple[str, ...], message: str | tuple[str, ...]) -> None:
     args = list(STRIPES)
     i = args.index(change[0]) if change[0] in args else len(args)
     if change[0] == "--levels":
-        args = args[:i] + list(change) + args[i + 4:]
+        args = args[:i] + list(change) + args[i + 4:]  # STRIPES gives three levels
     elif i < len(args):
         args[i + 1] = change[1]
     else:
         args += list(change)
-    assert message in _one_line_error(capsys, [*args, "--out", str(tmp_path / "x")])
+    line = _one_line_error(capsys, [*args, "--out", str(tmp_path / "x")])
+    assert all(m in line for m in ((message,) if isinstance(message, str) else message)), line
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("form", [["0.3", "0.6", "0.9"], ["0.3,0.6,0.9"], ["0.3,0.6", "0.9"]])
+def test_levels_spaced_or_comma_separated(form: list[str]) -> None:
+    parser = argparse.ArgumentParser()
+    campaign_cli.add_parser(parser.add_subparsers())
+    i = STRIPES.index("--levels")
+    args = parser.parse_args(["campaign", *STRIPES[:i], "--levels", *form, *STRIPES[i + 4:],
+                              "--out", "x"])
+    assert args.levels == [0.3, 0.6, 0.9]
 
 
 def test_unreachable_scheduler(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -247,16 +266,16 @@ def test_campaign_of_another_model_is_refused(stripes_two_workers: Path, tmp_pat
     model (another solver, step or parameter) is a different campaign."""
     out = tmp_path / "old"
     out.mkdir()
-    manifest = json.loads((stripes_two_workers / C.MANIFEST).read_text())
-    assert manifest["model_sha256"] == C.model_digest()
+    manifest = json.loads((stripes_two_workers / MANIFEST).read_text())
+    assert manifest["model_sha256"] == model_digest()
     manifest["model_sha256"] = "0" * 64
-    (out / C.MANIFEST).write_text(json.dumps(manifest))
+    (out / MANIFEST).write_text(json.dumps(manifest))
     line = _one_line_error(capsys, [*STRIPES, "--out", str(out)])
     assert "different campaign" in line and "model_sha256" in line
 
 
 def test_campaign_files_without_manifest_are_refused(tmp_path: Path,
                                                      capsys: pytest.CaptureFixture[str]) -> None:
-    (tmp_path / C.JOURNAL).write_text("somebody's results\n")
+    (tmp_path / JOURNAL).write_text("somebody's results\n")
     assert "no manifest" in _one_line_error(capsys, [*STRIPES, "--out", str(tmp_path)])
-    assert (tmp_path / C.JOURNAL).read_text() == "somebody's results\n"
+    assert (tmp_path / JOURNAL).read_text() == "somebody's results\n"

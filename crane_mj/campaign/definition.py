@@ -1,0 +1,166 @@
+"""What a campaign is: its limit state, record suite, intensity measure and method.
+
+Intensities in g, uplift thresholds in mm, strain thresholds in microstrain.
+Entry points: :func:`parse_limit_state`, :func:`parse_suite`, :class:`Campaign`
+(its manifest and the :class:`RunSpec` of one run). See ``docs/campaign.md``.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from crane_mj.common.errors import CraneError
+from crane_mj.seismic import fragility
+from crane_mj.seismic.fema import fema_names
+from crane_mj.seismic.sources import Source
+
+IMS: tuple[str, ...] = ("pga", "sa-t1")
+"""Intensity measures (both in g)."""
+
+METHODS: tuple[str, ...] = ("ida", "stripes")
+"""Incremental dynamic analysis (hunt-and-fill) or multiple stripes."""
+
+MANIFEST_SCHEMA = 1
+"""Version of the manifest and journal layout."""
+
+
+@dataclass(frozen=True)
+class LimitState:
+    """A limit state on a shake's summary.
+
+    ``kind`` is uplift, slack or strain; ``threshold`` is in mm (uplift) or
+    microstrain (strain), 0 for slack.
+    """
+
+    kind: str
+    threshold: float = 0.0
+
+    @property
+    def label(self) -> str:
+        """The limit state as the command line spells it (``uplift:2``)."""
+        return "slack" if self.kind == "slack" else f"{self.kind}:{self.threshold:g}"
+
+    def describe(self) -> str:
+        """The limit state in words, with its unit."""
+        if self.kind == "uplift":
+            return f"trolley uplift >= {self.threshold:g} mm"
+        if self.kind == "strain":
+            return f"peak strain >= {self.threshold:g} microstrain"
+        return "cord slack"
+
+    def reached(self, doc: dict[str, Any]) -> bool:
+        """Whether the shake summary ``doc`` reaches this limit state."""
+        if self.kind == "uplift":
+            return doc["uplift_count"] > 0 and doc["max_uplift_mm"] >= self.threshold
+        if self.kind == "strain":
+            return doc["peak_strain_ue"] >= self.threshold
+        return doc["slack_count"] > 0
+
+
+def parse_limit_state(text: str) -> LimitState:
+    """``uplift:MM`` (MM >= 0), ``slack`` or ``strain:UE`` (UE > 0); CraneError otherwise."""
+    kind, _, value = text.strip().partition(":")
+    if kind == "slack" and not value:
+        return LimitState("slack")
+    if kind in ("uplift", "strain") and value:
+        try:
+            threshold = float(value)
+        except ValueError:
+            threshold = float("nan")
+        ok = math.isfinite(threshold) and (threshold > 0 or (kind == "uplift" and threshold == 0))
+        if ok:
+            return LimitState(kind, threshold)
+    raise CraneError(f"unknown limit state {text!r}; allowed: uplift:MM (MM >= 0 mm), slack, "
+                     "strain:UE (UE > 0 microstrain)")
+
+
+@dataclass(frozen=True)
+class RecordRef:
+    """One suite entry: ``key`` (``fema:INDEX`` or ``synthetic:SEED``) and its source."""
+
+    key: str
+    source: Source
+
+
+def parse_suite(text: str) -> list[RecordRef]:
+    """``fema-farfield`` (44 components) or ``synthetic:N`` (seeds 0..N-1)."""
+    text = text.strip()
+    if text == "fema-farfield":
+        try:
+            names = fema_names("far-field")
+        except ImportError as exc:
+            raise CraneError(str(exc)) from None
+        return [RecordRef(f"fema:{i}", Source(fema=str(i))) for i in range(len(names))]
+    kind, _, count = text.partition(":")
+    if kind == "synthetic" and count.strip().isdigit() and int(count) > 0:
+        return [RecordRef(f"synthetic:{s}", Source(synthetic=s)) for s in range(int(count))]
+    raise CraneError(f"unknown suite {text!r}; allowed: fema-farfield, synthetic:N (N >= 1)")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything one run depends on: a record at intensity ``level_g`` [g]."""
+
+    record: RecordRef
+    im: str
+    level_g: float
+    component: str
+    variant: str
+    duration_s: float | None
+    limit_state: LimitState
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A campaign's definition (its manifest) and its records.
+
+    ``levels`` [g] for stripes, ``hunt`` for IDA (the other one None).
+    """
+
+    suite: str
+    records: tuple[RecordRef, ...]
+    im: str
+    limit_state: LimitState
+    method: str
+    levels: tuple[float, ...] | None
+    hunt: fragility.HuntParams | None
+    variant: str
+    component: str
+    duration_s: float | None
+    timestep_s: float
+
+    def manifest(self) -> dict[str, Any]:
+        """The defining arguments, as written to ``manifest.json``."""
+        return {
+            "schema": MANIFEST_SCHEMA,
+            "suite": self.suite,
+            "records": [r.key for r in self.records],
+            "im": self.im,
+            "im_unit": "g",
+            "limit_state": self.limit_state.label,
+            "method": self.method,
+            "levels_g": list(self.levels) if self.levels is not None else None,
+            "hunt": asdict(self.hunt) if self.hunt is not None else None,
+            "variant": self.variant,
+            "component": self.component,
+            "duration_s": self.duration_s,
+            "timestep_s": self.timestep_s,
+            "model_sha256": model_digest(),
+        }
+
+    def spec(self, record: RecordRef, level: float) -> RunSpec:
+        """The run of ``record`` at intensity ``level`` [g]."""
+        return RunSpec(record, self.im, level, self.component, self.variant, self.duration_s,
+                       self.limit_state)
+
+
+@functools.cache
+def model_digest() -> str:
+    """SHA-256 of the rig's model files: a campaign resumes only on the same model."""
+    from crane_mj.rig import generator
+
+    return hashlib.sha256(b"".join(p.read_bytes() for p in generator.MODEL_FILES)).hexdigest()

@@ -1,0 +1,62 @@
+"""The campaign's progress line on stderr: runs done [/ total], ETA, the current run.
+
+Entry point: :class:`Progress`. Times in seconds, shown as H:MM:SS.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import TextIO
+
+
+class Progress:
+    """A progress line on ``stream``: redrawn in place on a terminal, else one line per interval.
+
+    ``total`` runs (None when unknown in advance, as for IDA); ``cached`` of
+    them were finished before this attempt and do not count toward the rate.
+    """
+
+    def __init__(self, total: int | None, stream: TextIO, cached: int) -> None:
+        """Start the clock; nothing is drawn before the first :meth:`update`."""
+        self.total = total
+        self.stream = stream
+        self.cached = cached
+        self.done = cached
+        self.start = time.monotonic()
+        self.tty = stream.isatty()
+        self.interval_s = 0.1 if self.tty else 5.0
+        self._last = -math.inf
+
+    def update(self, current: str, remaining_estimate: float | None = None,
+               final: bool = False) -> None:
+        """Count one more run done (unless ``final``); ``current`` names it."""
+        if not final:
+            self.done += 1
+        now = time.monotonic()
+        if not final and now - self._last < self.interval_s:
+            return
+        self._last = now
+        fresh = self.done - self.cached
+        rate = fresh / (now - self.start) if fresh and now > self.start else None
+        left = (self.total - self.done) if self.total is not None else remaining_estimate
+        eta = "--:--" if rate is None or left is None else _clock(left / rate)
+        if self.total:
+            width = 24
+            fill = round(width * self.done / self.total)
+            head = f"[{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} runs"
+        else:
+            head = f"{self.done} runs" + (f" (~{remaining_estimate:.0f} to go)"
+                                          if remaining_estimate is not None else "")
+        text = f"campaign {head}  ETA {eta}  {current}"
+        if self.tty:
+            self.stream.write("\r\x1b[2K" + text + ("\n" if final else ""))
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+
+
+def _clock(seconds: float) -> str:
+    """``seconds`` as H:MM:SS."""
+    s = int(round(seconds))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"

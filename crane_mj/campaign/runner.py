@@ -1,0 +1,114 @@
+"""One campaign run: the shake of one record scaled to one intensity, as a CSV row.
+
+Intensities in g (:func:`intensity_g`); the row's columns are :data:`COLUMNS`,
+in the shake summary's units. Entry point: :func:`run_one`, a pure function of
+its :class:`~crane_mj.campaign.definition.RunSpec`, executed in worker processes.
+"""
+
+from __future__ import annotations
+
+import functools
+import threading
+from typing import Any
+
+import numpy as np
+
+from crane_mj.campaign.definition import RunSpec
+from crane_mj.paper import reference
+from crane_mj.rig.compiled import Rig, make_rig
+from crane_mj.seismic import excitation, response, sources, spectra
+from crane_mj.seismic.motion import STANDARD_GRAVITY_M_S2
+
+SA_DAMPING = 0.05
+"""Damping ratio of the Sa(T1) intensity measure."""
+
+PEAK_KEYS: tuple[str, ...] = (
+    "pga_g",
+    "vertical_pga_g",
+    "horizontal_pga_g",
+    "duration_s",
+    "peak_bridge_mm",
+    "peak_bridge_dynamic_mm",
+    "peak_strain_ue",
+    "peak_trolley_acc_m_s2",
+    "peak_weight_acc_m_s2",
+    "peak_trolley_acc_unfiltered_m_s2",
+    "peak_weight_acc_unfiltered_m_s2",
+    "uplift_count",
+    "uplift_total_s",
+    "max_uplift_mm",
+    "slack_count",
+    "peak_cord_tension_n",
+    "weight_swing_deg",
+)
+"""The shake summary's peaks and counts kept per run (:func:`crane_mj.seismic.response.summary`)."""
+
+COLUMNS: tuple[str, ...] = (
+    "record_key", "record", "im_g", "im_applied_g", "scale_factor", *PEAK_KEYS,
+    "exceeded", "wall_time_s",
+)
+"""A run's row: the journal's and the results' columns (``docs/campaign.md``)."""
+
+_local = threading.local()
+
+
+def _rig(variant: str) -> Rig:
+    """This thread's rig of ``variant`` (built once; each shake resets it)."""
+    rigs = _local.__dict__.setdefault("rigs", {})
+    if variant not in rigs:
+        rigs[variant] = make_rig(variant=variant)
+    return rigs[variant]
+
+
+@functools.lru_cache(maxsize=8)
+def _loaded(source: sources.Source, dt_s: float, duration_s: float | None) -> sources.Loaded:
+    """The record at the rig's timestep ``dt_s`` [s], cached for its next intensities."""
+    return sources.load_motion(source, dt_s, duration_s)
+
+
+@functools.cache
+def first_period_s() -> float:
+    """T1 of the linear lumped model [s], the period of the sa-t1 intensity measure."""
+    return 1.0 / float(reference.natural_frequencies_hz()[0])
+
+
+def intensity_g(base: excitation.BaseMotion, im: str) -> float:
+    """The intensity measure ``im`` of an applied base motion [g]."""
+    if im == "pga":
+        return base.pga_g
+    acc = base.horizontal_m_s2 if base.component == "horizontal" else base.vertical_m_s2
+    psa = spectra.response_spectrum(acc, base.dt_s, np.array([first_period_s()]), SA_DAMPING)
+    return float(psa[0]) / STANDARD_GRAVITY_M_S2
+
+
+def run_one(spec: RunSpec) -> dict[str, Any]:
+    """Shake ``spec.record`` scaled to intensity ``spec.level_g`` [g]; its row.
+
+    The record is loaded and baseline-corrected as ``crane-mj shake`` does,
+    its IM measured unscaled, the motion scaled by level / IM, and shaken on
+    the variant's rig at the model's timestep.
+    """
+    the_rig = _rig(spec.variant)
+    dt = float(the_rig.model.opt.timestep)
+    loaded = _loaded(spec.record.source, dt, spec.duration_s)
+
+    def base(pga: float | None) -> excitation.BaseMotion:
+        return excitation.base_motion(loaded.motion, spec.component, loaded.duration_s, dt, pga,
+                                 loaded.vertical_ratio, loaded.baseline)
+
+    unit = base(None)
+    scale = spec.level_g / intensity_g(unit, spec.im)
+    applied = base(scale * unit.pga_g)
+    result = response.shake(the_rig, applied)
+    doc = response.summary(the_rig, result)
+    row: dict[str, Any] = {
+        "record_key": spec.record.key,
+        "record": doc["record"],
+        "im_g": spec.level_g,
+        "im_applied_g": intensity_g(applied, spec.im),
+        "scale_factor": applied.pga_g / unit.pga_g,
+    }
+    row.update({k: doc[k] for k in PEAK_KEYS})
+    row["exceeded"] = int(spec.limit_state.reached(doc))
+    row["wall_time_s"] = doc["wall_time_s"]
+    return row
