@@ -1,28 +1,11 @@
 """Time stepping of a rig and extraction of its recorded channels.
 
-No Python runs per step: :func:`advance` hands the steps to MuJoCo's
-``rollout`` (C) in chunks of :data:`CHUNK_STEPS`, which records the state and
-the sensor vector of every step; the channels are computed from them
-afterwards, vectorised. (The cord law's callback is the only Python MuJoCo
-calls inside a step.)
-
-Sample i describes the state at its time stamp t_i exactly: MuJoCo evaluates
-the sensors in the forward pass at the start of a step, so the sensors of t_i
-are those of the step leaving t_i (and qpos is the state before it).
-Acceleration sensors then read that step's step map (v(t_i + h) - v(t_i)) / h
-under the ``discrete`` integrator: the mean acceleration over the step, what
-a real accelerometer averaging over one timestep measures.
-
-Base excitation (the shake tests): the rig is simulated in the frame of its
-base, which accelerates with a_g(t); every body of mass m then feels the
-inertial force -m a_g at its centre of mass, applied here as MuJoCo's
-``xfrc_applied`` at each step, held over the step at a_g(t_j) of its start.
-Displacements are then relative to the base, and a_g is added back to the
-accelerometer channels, which read absolute acceleration as a real
-accelerometer on a shaking table does.
-
-A diverging simulation (a MuJoCo instability warning, or a non-finite state)
-stops with :class:`SimulationDivergedError` naming the simulated time.
+MuJoCo's ``rollout`` runs the steps in chunks; the channels (SI units in a
+:class:`Run`, CSV units in :data:`CHANNELS`) are computed afterwards from the
+recorded states and sensors. Entry points: :func:`drop` (the hook-release
+test), :func:`run` (optionally on an accelerating base) and :func:`advance`.
+How a run is stepped and sampled, and when it counts as diverged:
+``docs/stepping.md``.
 """
 
 from __future__ import annotations

@@ -1,82 +1,14 @@
 """The paper's three-mass equations with a distributed bridge (modal expansion).
 
-:mod:`crane_mj.paper.reference` lumps the bridge at midspan (stiffness c1 = 48 EI/L^3,
-modal mass m1 = 17/35 m_b). This module keeps the trolley, the weight, the
-force laws, the arctan switches, the dampers and the paper's initial
-conditions of that reference, and replaces the lumped bridge by a uniform
-simply supported Euler-Bernoulli beam of span L, mass m_b and bending stiffness
-EI, expanded in its first K symmetric modes:
-
-    w(x, t) = sum_n q_n(t) sin(n pi x / L),   n = 1, 3, 5, ..., 2K - 1   [m]
-
-(up positive, from the unloaded beam). The even modes have a node at midspan:
-the midspan forces and the symmetric self-weight do not excite them, so they
-stay at rest and are left out. Everything acting on the bridge acts at
-midspan, X1 = w(L/2) = sum_n s_n q_n with s_n = sin(n pi / 2) = +-1.
-
-Per mode (Lagrange's equations with the mode shapes as coordinates; the
-shapes are orthogonal in mass and stiffness, so M and K are diagonal):
-
-- modal mass m_b / 2 [kg];
-- modal stiffness k_n = (n pi / L)^4 EI L / 2 [N/m], free-beam frequency
-  f_n = (n pi / L)^2 sqrt(EI / (rho A)) / (2 pi), rho A = m_b / L;
-- generalized self-weight force -m_b g 2 / (n pi) [N];
-- a midspan force F [N] (up positive) enters as F s_n.
-
-With the contact penetration p = X1 - X2, N(p), the cord elongation
-e = X2 - X3, T(e), exactly as in :mod:`crane_mj.paper.reference`:
-
-    (m_b/2) q_n'' = -k_n q_n - m_b g 2/(n pi) + s_n F_mid
-    F_mid        = -N - mu X1' - mu (X1' - X2')
-    m2 X2''      =  N + mu (X1' - X2') - T - mu (X2' - X3') - m2 g
-    m3 X3''      =  T + mu (X2' - X3') - m3 g
-
-i.e. the damper mu to ground acts on the midspan velocity and the damper mu
-between trolley and bridge on the midspan's relative velocity, as in the lumped
-model (and as the replica's ``damper_ground`` and ``trolley_bridge`` tendons).
-EI is :func:`crane_mj.rig.identify.identified`'s ``EI_N_m2``, the one value the
-lumped c1 comes from; m_b, L, m2, m3, mu and g are :mod:`crane_mj.rig.params`'.
-
-K = 1 is NOT the lumped model: its modal mass is m_b/2 (lumped: 17/35 m_b,
-Rayleigh's static-shape estimate), its midspan stiffness pi^4/2 EI/L^3 = 48.7
-EI/L^3 (lumped: 48 EI/L^3, the static point stiffness) and its self-weight
-factor 2/pi = 0.637 of m_b g (lumped: 17/35 = 0.486). As K grows the static
-midspan compliance converges to the exact L^3/(48 EI) (sum over odd n of
-2/(n^4 pi^4) = 1/48) and the self-weight deflection to 5 m_b g L^3/(384 EI).
-
-Initial state (the choice of this module): the trolley and the weight are the
-reference's (:func:`crane_mj.paper.reference.initial_state`: X2 = -69.3 mm, X3 = X2
-minus the variant's held cord elongation, at rest). The bridge starts at rest
-in the static shape of the beam under the held loads: its self-weight plus,
-at midspan, the trolley's weight m2 g and the variant's held cord tension
-T(e0) (69.0 N with the cord law at 142.3 mm, 80.9 N with the linear cord at
-118.9 mm); per mode q_n = F_n / k_n. That shape is then scaled so that
-X1(0) = -69.3 mm exactly, the paper's initial condition used by the lumped
-reference and by the replica. Unscaled (``scale_to_paper=False``) with EI as
-identified the midspan starts at the linear beam's deflection instead: for
-K = 8 -70.06 mm with the cord law and -79.17 mm with the linear cord (see
-:func:`static_midspan_m`); EI was identified on the replica's geometrically
-exact 21-segment chain, whose held state deflects 69.3 mm: the linear beam
-is 1.1 % more compliant (the chain's 21 segments and its geometric
-nonlinearity), so with the cord law the scaled shape starts 0.76 mm above the
-linear beam's statics: in every mode its elastic force falls 1.1 % (0.95 N)
-short of the held loads (the lumped reference: 0.30 N short, 48 EI/L^3 x
-69.3 mm against P + 17/35 m_b g). Scaling keeps all models on the same
-published X1(0) = X2(0), so that the comparison isolates the bridge's mass
-distribution; like the lumped reference, the linear-cord variants' start is
-then not static (their cord pulls 11.8 N more than the load that deflected
-the bridge, and the scaled shape is 12.5 % short of their statics). For a
-start that is static like the replica's, :func:`static_EI_N_m2` gives the EI
-(1.1 % stiffer) whose linear held statics is exactly 69.3 mm; pass it as
-``EI_N_m2`` to :func:`simulate` (a sensitivity study, not the default: the
-default keeps the single identified EI of the lumped c1).
-
-Integration: scipy's Radau IIA with the analytic Jacobian, at the reference's
-tolerances, sampled at ``sample_rate_hz`` (criteria need at least
-criteria.MIN_SAMPLE_RATE_HZ) by the dense output; accelerations X2'', X3'' are
-the right-hand side at the samples. The result is a
-:class:`crane_mj.paper.reference.ReferenceResult` with ``bridge_m`` = X1, the
-midspan displacement.
+:mod:`crane_mj.paper.reference` with its lumped bridge replaced by a uniform
+simply supported Euler-Bernoulli beam in its first K symmetric modes; the
+trolley, the weight, the force laws and the dampers are the reference's.
+Modal coordinates q_n and displacements in metres, up positive; forces in
+newtons. Equations, modal properties, the initial state (the static shape
+scaled to the paper's X1(0)) and what K = 1 is not: ``docs/reference.md``.
+Entry points: :func:`simulate` (a :class:`crane_mj.paper.reference.ReferenceResult`
+with ``bridge_m`` the midspan), :func:`beam`, :func:`initial_state`,
+:func:`static_midspan_m`, :func:`static_EI_N_m2`, :func:`linear_system_matrices`.
 """
 
 from __future__ import annotations
@@ -200,11 +132,10 @@ def static_midspan_m(
 def static_EI_N_m2(modes: int = DEFAULT_MODES) -> float:
     """The EI [N m^2] that makes the modal beam's held state static.
 
-    With the cord law (69.0 N) its linear statics deflect exactly the paper's
-    69.3 mm: 1.1 % stiffer than
-    the identified EI (which makes the replica's geometrically exact chain
-    static there). A sensitivity option (``EI_N_m2=`` of :func:`simulate`),
-    for a start that is static like the replica's; not the default.
+    The EI at which the beam's linear statics under the cord law's held loads
+    deflect exactly the paper's held deflection (the identified EI does so for
+    the replica's geometrically exact chain). A sensitivity option
+    (``EI_N_m2=`` of :func:`simulate`), not the default; see docs/reference.md.
     """
     ratio = static_midspan_m("nonlinear", modes) / -P.HELD_BRIDGE_DEFLECTION_M
     return identify.identified().EI_N_m2 * ratio
@@ -217,7 +148,7 @@ def initial_state(
     """Held state [q_1..q_K, X2, X3, q_1'..q_K', X2', X3'] [m, m/s], at rest.
 
     The bridge is in its static shape under the held loads, scaled to the
-    paper's X1(0) = -69.3 mm if ``scale_to_paper`` (see the module docstring);
+    paper's X1(0) if ``scale_to_paper`` (docs/reference.md);
     X2, X3 are :func:`crane_mj.paper.reference.initial_state`'s. ``EI_N_m2`` as in
     :func:`beam`.
     """

@@ -1,58 +1,12 @@
-"""Reference solver of the paper's three-mass equations (Gavrilov 2016).
+"""Reference solver of the paper's lumped three-mass equations (Gavrilov 2016).
 
-Coordinates, all in metres and UP POSITIVE (the paper writes negative downward
-values; the physics is the same): X1 the bridge's midspan, X2 the trolley,
-X3 the weight, each a displacement from the unloaded, spring-free
-configuration. With the contact penetration p = X1 - X2, the contact force
-N(p) [N] (positive in compression: it pushes the trolley up and the bridge
-down), the cord elongation e = X2 - X3 and the cord tension T(e) [N]
-(positive in tension: it pulls the trolley down and the weight up):
-
-    m1 X1'' = -c1 X1 - mu X1' - N - mu (X1' - X2') - m1 g
-    m2 X2'' =  N + mu (X1' - X2') - T - mu (X2' - X3') - m2 g
-    m3 X3'' =  T + mu (X2' - X3') - m3 g
-
-c1 [N/m] and m1 [kg] are the identified bridge stiffness and modal mass
-(:func:`crane_mj.rig.identify.identified`); m2, m3, mu = 5 kg/s and g come from
-:mod:`crane_mj.rig.params`. The three dampers act always, whether or not the
-contact or the cord is engaged, as in the paper.
-
-Force laws per variant (:mod:`crane_mj.rig.variants`):
-
-- bilateral contact: N = C2 p, C2 = 1e7 N/m;
-- one-sided contact: the paper's arctan switch on the stiffness,
-  N = c(p) p with c(x) = C2/pi arctan(k x) + C2/2, k = 1e6 1/m. The switch is
-  smooth: in separation (p < 0) it leaves a small attraction that tends to
-  C2/(pi k) = 3.18 N for the contact, kept as the paper wrote it;
-- linear cord, bilateral ("linear"): T = 680 e;
-- linear cord, one-sided ("linear-stiffness"): T = c(e) e with the same
-  switch and C = 680 N/m;
-- cord law, bilateral ("linear-geometry"): T = y(|e|) e, the law of Eq. 1
-  applied to the absolute elongation, so the cord pushes in compression;
-- cord law, one-sided ("nonlinear"): T = y(e) e, zero when slack. The law is
-  already zero for e <= 0, so it is NOT multiplied by the arctan switch as
-  well: a second switch would only halve the stiffness near e = 0 and change
-  nothing a cord does.
-
-Initial conditions are the paper's, used exactly as published:
-X1 = X2 = -69.3 mm, X3 = X2 - (held cord elongation of the variant: 142.3 mm
-with the cord law, 118.9 mm with the linear cord), all velocities zero. They
-are not all static: the bridge stiffness c1 is identified from the cord law's
-held tension 69.0 N, while the linear-cord models start with
-680 N/m x 118.9 mm = 80.9 N; and an arctan contact at p = 0 carries no force,
-so the contact is loaded only as the masses move: the release rings the
-stiff contact mode (1.08 kHz in the linear model), which decays in about
-0.1 s and is rung again at every landing. Both facts are part of the
-published models and are kept.
-
-Integration: scipy's Radau IIA (order 5, the method family of the paper's
-MathCAD solver) with the analytic Jacobian; output sampled at
-``sample_rate_hz`` (default params.SAMPLE_RATE_HZ) by the solver's dense
-output, accelerations X2'', X3'' evaluated from the right-hand side at the
-samples (the coordinate accelerations a zeroed accelerometer reads). The
-comparison criteria need the accelerations sampled at
-criteria.MIN_SAMPLE_RATE_HZ or faster, so that the contact ringing does not
-alias into the accelerometer's passband.
+The bridge's midspan X1, the trolley X2 and the weight X3, in metres, up
+positive from the unloaded rig; forces in newtons. The equations, the force
+law of each variant (the paper's arctan switch, or the sharp one for
+measurements), the paper's initial conditions and the Radau integration are
+specified in ``docs/reference.md``. Entry points: :func:`simulate` (a drop as
+a :class:`ReferenceResult`), :func:`force_laws`, :func:`initial_state`,
+:func:`linear_system_matrices` and :func:`natural_frequencies_hz`.
 """
 
 from __future__ import annotations
@@ -69,10 +23,8 @@ from crane_mj.rig import cordlaw, identify, variants
 from crane_mj.rig import params as P
 
 DEFAULT_RTOL = 1e-6
-"""Default relative tolerance of the Radau solver. Justified by
-tests/test_reference.py::test_criteria_converged_in_tolerance: 10x tighter
-tolerances change each criterion by less than 0.1 % (observed: below 1e-5,
-and below 2e-6 against 100x tighter ones, for all four variants)."""
+"""Default relative tolerance of the Radau solver; justified by
+tests/test_reference.py::test_criteria_converged_in_tolerance (docs/reference.md)."""
 DEFAULT_ATOL = 1e-8
 """Default absolute tolerance of the Radau solver [m and m/s]; see
 :data:`DEFAULT_RTOL`."""

@@ -74,19 +74,10 @@ SECTION_WIDTH_M = 0.010
 SECTION_HEIGHT_M = 0.012
 """Bar height (vertical) [m]: converts curvature to surface strain, eps = kappa*h/2."""
 TIMESTEP_S = 2.0e-4
-"""Integration timestep [s] of MuJoCo's ``discrete`` integrator (implicit in the
-contact and the hinge springs, so stable above the contact's 3 kHz). Chosen by
-measurement:
-
-- drop-test convergence (benchmarks/timestep_convergence.py): the four
-  criteria at 0.2 ms are within 0.5 % of their values at 0.05 ms;
-- the linear rig's steady resonance (tests/test_shake.py): backward Euler's
-  numerical damping of about omega h / 2 on the bridge's hinge springs leaves
-  the first mode 2 % low at 0.2 ms (4.4 % at 0.5 ms, outside the 3 % the
-  shake tests need);
-- one step per sample at :data:`SAMPLE_RATE_HZ`, so the accelerometer model
-  sees every step and the 1.08 kHz contact mode cannot alias.
-"""
+"""Integration timestep [s] of MuJoCo's ``discrete`` integrator, one step per
+sample at :data:`SAMPLE_RATE_HZ`. Chosen by measurement:
+benchmarks/timestep_convergence.py and tests/test_shake.py; the figures are in
+docs/identification.md (timestep, integrator and solver)."""
 SAMPLE_RATE_HZ = 5000.0
 """Default recording sample rate of the channels [Hz]: every step (the
 accelerometer model, :func:`crane_mj.paper.criteria.accelerometer`, needs at

@@ -1,45 +1,13 @@
 """Lognormal fragility functions and incremental dynamic analysis by hunt-and-fill.
 
-A fragility function gives the probability that a limit state LS (trolley
-uplift, cord slack, a strain limit) is reached under a ground motion of
-intensity IM (a PGA or a spectral acceleration, in g):
-
-    P(LS | IM = x) = Phi(ln(x / theta) / beta),
-
-theta the median capacity [IM units] and beta the logarithmic standard
-deviation [-]. Two fits by maximum likelihood (Baker 2015, "Efficient
-analytical fragility function fitting using dynamic structural analysis",
-Earthquake Spectra 31(1)):
-
-- IDA form (:func:`fit_capacities`): each record's capacity c_i, the lowest
-  intensity at which it reaches the limit state, is a lognormal sample, so
-  ln theta = mean(ln c_i) and beta = std(ln c_i) with ddof = 0. That
-  standard deviation (divisor n, not n - 1) IS the maximum-likelihood
-  estimate; the unbiased n - 1 form is not. Records that never reach the limit
-  state up to the largest intensity tried are right-censored there: with any
-  censored record the likelihood
-  prod_observed phi(ln(c_i/theta)/beta)/(beta c_i) * prod_censored (1 - Phi(ln(m_j/theta)/beta))
-  is maximised numerically (Baker's truncated-IDA form).
-- Stripes form (:func:`fit_stripes`): at intensity x_j, z_j of n_j records
-  reach the limit state; the likelihood is binomial,
-  prod C(n_j, z_j) p_j^z_j (1 - p_j)^(n_j - z_j), p_j = Phi(ln(x_j/theta)/beta),
-  maximised numerically (:func:`scipy.optimize.minimize`).
-
-Hunt-and-fill (Vamvatsikos and Cornell 2002, "Incremental dynamic analysis",
-Earthquake Engng Struct. Dyn. 31(3)), :class:`HuntFill`: the intensity rises
-with growing increments, x_k = x_0 + k s + g k (k - 1) / 2 (first step s,
-each step g larger than the last), until the limit state is first reached;
-then the bracket between the last intensity that did not reach it and the
-first that did is bisected until it is no wider than the stated resolution.
-The capacity is the upper end of that final bracket: an intensity at which the
-limit state IS reached, at most one resolution above the crossing the hunt
-found. (If the response is not monotonic in intensity, "resurrection" in
-Vamvatsikos and Cornell's words, this is the first crossing along the hunt,
-which the algorithm's points cannot see below.) Everything here works on a
-callable ``exceeds(im) -> bool``, so it is tested on toy limit states; the
-sequence of intensities is a deterministic function of the verdicts, so a
-replayed hunt asks for exactly the same floats again (resumable campaigns
-rely on this).
+P(LS | IM = x) = Phi(ln(x / theta) / beta): the median capacity theta in the
+IM's units (g for PGA and Sa(T1)), beta [-]. Entry points: the maximum-likelihood
+fits :func:`fit_capacities` (IDA capacities, with right-censoring) and
+:func:`fit_stripes` (binomial, multiple stripes), and hunt-and-fill
+(:class:`HuntFill`, :func:`hunt_and_fill`) on any callable ``exceeds(im) ->
+bool``; its sequence of intensities is a deterministic function of the
+verdicts, so a replayed hunt asks for the same floats again. The method and
+its references: ``docs/campaign.md`` (Methods).
 """
 
 from __future__ import annotations
