@@ -13,10 +13,29 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from conftest import bare_bridge
 
-from crane_mj.rig import generator, identify
+from crane_mj.rig import callback, compiled, generator, identify
 from crane_mj.rig import params as P
+
+
+def bare_bridge(xml: str | None = None) -> mujoco.MjModel:
+    """The rig's model with everything but the bridge chain switched off: no
+    gravity, no contact, no cord force, no dampers. The trolley and weight
+    float free and exert nothing on the bridge."""
+    model = (
+        callback.compile_xml(xml) if xml is not None else compiled.load_model()
+    )
+    model.opt.gravity[:] = 0.0
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_NONE
+    model.tendon_stiffness[:] = 0.0
+    model.tendon_damping[:] = 0.0
+    return model
+
+
+@pytest.fixture()
+def bridge_model() -> mujoco.MjModel:
+    return bare_bridge()
 
 LOAD_N = 1.0  # small: linear regime (0.8 mm of deflection)
 

@@ -64,6 +64,7 @@ def ida_reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_stripes_rows_fit_and_outputs(stripes_two_workers: Path) -> None:
     out = stripes_two_workers
     with open(out / RESULTS) as handle:
@@ -82,6 +83,7 @@ def test_stripes_rows_fit_and_outputs(stripes_two_workers: Path) -> None:
     assert json.loads((out / MANIFEST).read_text())["levels_g"] == [0.3, 0.6, 0.9]
 
 
+@pytest.mark.slow
 def test_a_row_is_the_shake_of_that_record_at_that_intensity(stripes_two_workers: Path) -> None:
     """One row against crane-mj shake's public functions, called here directly."""
     with open(stripes_two_workers / RESULTS) as handle:
@@ -100,6 +102,7 @@ def test_a_row_is_the_shake_of_that_record_at_that_intensity(stripes_two_workers
     assert intensity_g(base, "sa-t1") == pytest.approx(psa[0] / 9.80665, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_same_results_with_one_worker(stripes_two_workers: Path, tmp_path: Path) -> None:
     assert _run(STRIPES, tmp_path, "--workers", "1") == 0
     assert _physics(tmp_path / RESULTS) == _physics(stripes_two_workers / RESULTS)
@@ -107,6 +110,7 @@ def test_same_results_with_one_worker(stripes_two_workers: Path, tmp_path: Path)
         (stripes_two_workers / FRAGILITY_JSON).read_bytes()
 
 
+@pytest.mark.slow
 def test_ida_capacities_are_bracketed_to_the_resolution(ida_reference: Path) -> None:
     doc = json.loads((ida_reference / FRAGILITY_JSON).read_text())
     with open(ida_reference / RESULTS) as handle:
@@ -125,6 +129,7 @@ def test_ida_capacities_are_bracketed_to_the_resolution(ida_reference: Path) -> 
     assert doc["fit"]["beta"] == pytest.approx(caps.std(ddof=0), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_resume_after_a_kill(ida_reference: Path, tmp_path: Path) -> None:
     """Kill a campaign (and its workers) mid-way, rerun it: no lost or duplicate runs,
     the same final table as the uninterrupted campaign."""
@@ -154,6 +159,7 @@ def test_resume_after_a_kill(ida_reference: Path, tmp_path: Path) -> None:
         (ida_reference / FRAGILITY_JSON).read_bytes()
 
 
+@pytest.mark.slow
 def test_rerun_of_a_finished_campaign_runs_nothing_and_drops_a_torn_line(
     ida_reference: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -178,6 +184,7 @@ def test_progress_bar_on_stderr(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert "kanai-tajimi seed 0" in captured.err
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_same_results(stripes_two_workers: Path,
                                                    tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
@@ -243,6 +250,7 @@ def test_levels_spaced_or_comma_separated(form: list[str]) -> None:
     assert args.levels == [0.3, 0.6, 0.9]
 
 
+@pytest.mark.slow
 def test_unreachable_scheduler(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("distributed")
     line = _one_line_error(capsys, [*STRIPES, "--scheduler", "tcp://127.0.0.1:9",
@@ -251,6 +259,7 @@ def test_unreachable_scheduler(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_foreign_out_dir_is_refused_untouched(stripes_two_workers: Path,
                                               capsys: pytest.CaptureFixture[str]) -> None:
     before = {p.name: p.read_bytes() for p in stripes_two_workers.iterdir()}
@@ -260,6 +269,7 @@ def test_foreign_out_dir_is_refused_untouched(stripes_two_workers: Path,
     assert {p.name: p.read_bytes() for p in stripes_two_workers.iterdir()} == before
 
 
+@pytest.mark.slow
 def test_campaign_of_another_model_is_refused(stripes_two_workers: Path, tmp_path: Path,
                                               capsys: pytest.CaptureFixture[str]) -> None:
     """The manifest records the model file's digest: the same command on a changed

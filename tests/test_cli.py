@@ -80,6 +80,7 @@ def test_bad_input_one_line_exit_2(args: tuple[str, ...], needle: str) -> None:
     assert needle in result.stderr
 
 
+@pytest.mark.slow
 def test_malformed_model_and_unwritable_output(tmp_path: Path) -> None:
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco><worldbody><body></mujoco>")
@@ -92,9 +93,11 @@ def test_malformed_model_and_unwritable_output(tmp_path: Path) -> None:
     assert not (tmp_path / "y.rrd").exists()
 
 
-def test_params_json() -> None:
-    result = _run("params", "--json")
-    doc = json.loads(result.stdout)
+def test_params_json(tmp_path: Path) -> None:
+    """--json PATH writes the file, as in every other command; the table still prints."""
+    result = _run("params", "--json", str(tmp_path / "params.json"))
+    assert result.returncode == 0 and "EI_N_m2" in result.stdout
+    doc = json.loads((tmp_path / "params.json").read_text())
     for key in ("EI_N_m2", "c1_N_m", "m1_kg", "segments", "timestep_s"):
         assert key in doc and doc[key]["source"] in ("paper", "identified", "chosen")
     assert doc["c1_N_m"]["value"] == pytest.approx(48 * doc["EI_N_m2"]["value"] / 1.52**3)

@@ -164,6 +164,7 @@ def test_rhs_at_linear_statics_is_zero() -> None:
     assert np.all(np.diag(mass) > 0)
 
 
+@pytest.mark.slow
 def test_linear_matches_matrix_exponential() -> None:
     """The linear model with K = 2 modes is y(t) = y_s + expm(A t)(y0 - y_s)
     with A from linear_system_matrices. Over 0.3 s at 5 kHz the solver matches
@@ -207,6 +208,7 @@ wander by +-0.7 % and +-1.5 ms without a trend (the higher modes ring at
 every landing), the bridge and weight are converged to 0.1 %."""
 
 
+@pytest.mark.slow
 def test_nonlinear_criteria_converge_in_modes() -> None:
     """The nonlinear model's criteria for K = 1 and 2 approach the K = 8 values:
     measured deviations from K8_NONLINEAR for K = 1 / K = 2: bridge -0.20 % /
@@ -227,6 +229,7 @@ def test_nonlinear_criteria_converge_in_modes() -> None:
         assert abs(c2[key] - k8[key]) < abs(c1[key] - k8[key]), key
 
 
+@pytest.mark.slow
 def test_one_mode_close_to_lumped() -> None:
     """K = 1 differs from the lumped model only in its bridge coefficients
     (m_b/2 vs 17/35 m_b, pi^4/2 vs 48 EI/L^3, 2/pi vs 17/35 self-weight):

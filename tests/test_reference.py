@@ -155,6 +155,7 @@ def test_linear_matches_matrix_exponential() -> None:
         assert np.max(np.abs(got - exact)) <= rel * np.ptp(exact)
 
 
+@pytest.mark.slow
 def test_nonlinear_settles_to_hook_off_statics() -> None:
     """With the hook off, the static state carries the weight by the cord,
     y(e) e = m3 g (on the C3 branch: e = m3 g / C3 = 29.7 mm < d), the weight
@@ -183,6 +184,7 @@ def test_nonlinear_settles_to_hook_off_statics() -> None:
     assert not run.bounce[-1]
 
 
+@pytest.mark.slow
 def test_nonlinear_trolley_bounces() -> None:
     """The one-sided contact opens: the trolley flies for well over 5 ms, and
     while apart the contact force is only the arctan switch's attraction,
@@ -198,6 +200,7 @@ def test_nonlinear_trolley_bounces() -> None:
     assert np.all(run.bridge_m[apart] < run.trolley_m[apart])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["nonlinear", "linear-stiffness"])
 def test_criteria_converged_in_tolerance(variant: str) -> None:
     """Each criterion of the one-sided models (the stiffest to integrate: the

@@ -206,6 +206,7 @@ def test_linear_rig_frequency_response(ratio: float, duration_s: float) -> None:
     assert _resonance_ratio(ratio, duration_s) == pytest.approx(1.0, abs=0.03)
 
 
+@pytest.mark.slow
 def test_linear_rig_resonance_converges_with_step() -> None:
     """At the first mode the replica's deficit is partly backward Euler's damping
     on the bridge's hinge springs (first order in h) and partly the distributed

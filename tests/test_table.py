@@ -21,6 +21,8 @@ from crane_mj.paper import criteria, table
 from crane_mj.rig import params as P
 from crane_mj.rig import variants
 
+pytestmark = pytest.mark.slow  # every test reads the whole table (about 10 s to build)
+
 # deviation from the experiment [%], measured: bridge, trolley, weight, bounce
 MEASURED_DEVIATION_PERCENT = {
     ("replica", "nonlinear"): (-10.8, -3.6, -6.8, 194.0),

@@ -66,8 +66,9 @@ def write_json(path: Path, payload: dict[str, Any]) -> None:
 
 
 def figure_format(path: Path) -> str:
-    """Matplotlib's format for a figure file's suffix (png if none); a one-line
-    CraneError for a suffix matplotlib cannot write.
+    """Matplotlib's format for a figure file's suffix (png if none).
+
+    A suffix matplotlib cannot write is a one-line CraneError.
     """
     from matplotlib.backend_bases import FigureCanvasBase
 
