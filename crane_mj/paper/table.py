@@ -49,7 +49,7 @@ class SolverRun:
     """One solver's run of one variant: the channels the criteria read (SI).
 
     ``trolley_acc_m_s2``, ``weight_acc_m_s2`` are the accelerometer channels
-    (:func:`crane_mj.metrics.accelerometer`: zeroed, 50 Hz low-pass);
+    (:func:`crane_mj.paper.criteria.accelerometer`: zeroed, 50 Hz low-pass);
     ``bridge_m`` the midspan displacement from the unloaded bridge, up positive;
     ``bounce`` true while the trolley is off the bridge.
     """
