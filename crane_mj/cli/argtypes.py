@@ -6,12 +6,17 @@ import argparse
 import math
 
 
-def positive(text: str) -> float:
-    """A positive finite number."""
+def _number(text: str) -> float:
+    """``text`` as a float; a one-line error if it is not a number."""
     try:
-        value = float(text)
+        return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
+
+
+def positive(text: str) -> float:
+    """A positive finite number."""
+    value = _number(text)
     if not (value > 0 and math.isfinite(value)):
         raise argparse.ArgumentTypeError(f"must be positive, got {text}")
     return value
@@ -38,10 +43,7 @@ def positive_int(text: str) -> int:
 
 def non_negative(text: str) -> float:
     """A finite number >= 0 (a rate of growth)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
+    value = _number(text)
     if not (value >= 0 and math.isfinite(value)):
         raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
     return value
