@@ -250,17 +250,8 @@ def _channels(
         # relative hinge rotation theta over a segment: curvature -theta/l (sagging +)
         return -theta / seg * height / 2
 
-    if rig.variant.one_sided_contact:
-        contact = _sensor(model, sensors, "contact_force")[:, 0].copy()
-        bounce = (contact <= 0.0).astype(float)
-    else:
-        # the bilateral_contact equality's spring: C2 times the tendon's shortening
-        # from its touching length (its length in the unloaded configuration)
-        rest = float(model.tendon_length0[model.tendon("trolley_bridge").id])
-        contact = float(model.numeric("contact_stiffness").data[0]) * (
-            rest - _sensor(model, sensors, "trolley_bridge_length")[:, 0]
-        )
-        bounce = (contact < 0.0).astype(float)
+    contact = rig.contact_force_n(sensors)
+    bounce = rig.off_bridge(contact).astype(float)
     g = rig.gravity_m_s2
     return Run(
         variant=rig.variant.name,

@@ -51,9 +51,6 @@ class Session:
         self.normal_rgba = geom_rgba(model, self._frame).copy()
         model.geom_matid[self._frame] = -1  # the geom's own colour, changed per frame
         model.geom_rgba[self._frame] = self.normal_rgba
-        self._touch = model.sensor("contact_force").adr[0]
-        self._gap = model.sensor("trolley_bridge_length").adr[0]
-        self._touching_length_m = float(model.tendon_length0[model.tendon("trolley_bridge").id])
         self._pressed = False
         self._owed_s = 0.0
         self.released = False
@@ -67,10 +64,8 @@ class Session:
     @property
     def separated(self) -> bool:
         """Whether the trolley is off the bridge (its contact, or the bilateral spring, pulls)."""
-        sensors = self.rig.data.sensordata
-        if self.rig.variant.one_sided_contact:
-            return bool(sensors[self._touch] <= 0.0)
-        return bool(sensors[self._gap] > self._touching_length_m)
+        rig = self.rig
+        return bool(rig.off_bridge(rig.contact_force_n(rig.data.sensordata[None, :]))[0])
 
     @property
     def trolley_rgba(self) -> np.ndarray:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 from crane_mj.common.errors import CraneError
 from crane_mj.rig import callback, cordlaw, generator, variants
@@ -59,6 +60,11 @@ def load_model(path: Path | str = generator.SCENE_PATH) -> mujoco.MjModel:
 
 def _numeric(model: mujoco.MjModel, name: str) -> float:
     return float(model.numeric(name).data[0])
+
+
+def _sensor_column(model: mujoco.MjModel, sensors: np.ndarray, name: str) -> np.ndarray:
+    """The first component of sensor ``name`` in each row of ``sensors``."""
+    return sensors[:, model.sensor(name).adr[0]]
 
 
 @dataclass
@@ -100,6 +106,27 @@ class Rig:
     def release(self) -> None:
         """Cut the thread: the hook lets the weight go."""
         self.data.eq_active[self.hook_id] = 0
+
+    def contact_force_n(self, sensors: np.ndarray) -> np.ndarray:
+        """Trolley-bridge contact force [N], compression positive, per row of sensor data.
+
+        One-sided variants: the wheel's touch sensor. Bilateral variants: the
+        ``bilateral_contact`` spring, C2 times the ``trolley_bridge`` tendon's
+        shortening from its touching length (its unloaded length); it pulls
+        (negative) where a one-sided contact would have let go.
+        """
+        if self.variant.one_sided_contact:
+            return _sensor_column(self.model, sensors, "contact_force").copy()
+        rest = float(self.model.tendon_length0[self.model.tendon("trolley_bridge").id])
+        return float(self.model.numeric("contact_stiffness").data[0]) * (
+            rest - _sensor_column(self.model, sensors, "trolley_bridge_length")
+        )
+
+    def off_bridge(self, contact_n: np.ndarray) -> np.ndarray:
+        """Whether the trolley is off the bridge, per contact force [N] of contact_force_n."""
+        if self.variant.one_sided_contact:
+            return contact_n <= 0.0
+        return contact_n < 0.0
 
     def unloaded_sites_z(self) -> dict[str, float]:
         """Heights [m] of the displacement references in the unloaded configuration."""
