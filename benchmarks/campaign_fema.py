@@ -38,14 +38,16 @@ RECORDS = 44
 def report(out: Path, workers: int) -> None:
     """Measured per-run figures from the journal; an extrapolation if unfinished."""
     with open(out / JOURNAL) as handle:
-        rows = list(csv.DictReader(handle))
+        journal = list(csv.DictReader(handle))
+    rows = [r for r in journal if r["status"] == "ok"]  # a failed run has no duration
     total = RECORDS * len(LEVELS)
     sim = sum(float(r["duration_s"]) for r in rows)
     wall = sum(float(r["wall_time_s"]) for r in rows)
-    print(f"measured: {len(rows)}/{total} runs, {sim:.0f} s simulated, mean "
+    print(f"measured: {len(journal)}/{total} runs ({len(journal) - len(rows)} failed, left "
+          f"out below), {sim:.0f} s simulated, mean "
           f"{sim / len(rows):.1f} s simulated and {wall / len(rows):.2f} s of simulation wall "
           f"time per run (one worker's view)")
-    if len(rows) < total:
+    if len(journal) < total:
         records = {r["record_key"] for r in rows}
         whole = len(LEVELS) * sum(fema_record(i, "far-field").duration_s
                                   + sources.FREE_VIBRATION_S for i in range(RECORDS))

@@ -1,10 +1,12 @@
 """``crane-mj campaign``: small campaigns of short synthetic motions (2 s), their
 rows against the shake's own functions, determinism across worker counts and a
-Dask cluster, resume after a kill, and one-line errors for bad input."""
+Dask cluster, resume after a kill, the impact limit state, failed runs (the
+shake replaced in-process), and one-line errors for bad input."""
 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
 import csv
 import json
 import os
@@ -12,17 +14,20 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from crane_mj import cli
-from crane_mj.campaign.definition import model_digest
+from crane_mj.campaign import executors
+from crane_mj.campaign.definition import LimitState, RunSpec, model_digest, parse_limit_state
 from crane_mj.campaign.journal import run_key
 from crane_mj.campaign.outdir import FRAGILITY_JSON, FRAGILITY_PNG, JOURNAL, MANIFEST, RESULTS
-from crane_mj.campaign.runner import COLUMNS, PEAK_KEYS, first_period_s, intensity_g
+from crane_mj.campaign.runner import COLUMNS, PEAK_KEYS, first_period_s, intensity_g, run_one
 from crane_mj.cli import campaign as campaign_cli
+from crane_mj.common.errors import CraneError, InterpenetrationError
 from crane_mj.rig.compiled import make_rig
 from crane_mj.seismic import excitation, response, sources, spectra
 
@@ -73,6 +78,7 @@ def test_stripes_rows_fit_and_outputs(stripes_two_workers: Path) -> None:
     assert [(r["record_key"], float(r["im_g"])) for r in rows] == [
         (f"synthetic:{s}", x) for s in (0, 1) for x in (0.3, 0.6, 0.9)]
     for r in rows:
+        assert r["status"] == "ok" and r["error"] == ""
         assert float(r["im_applied_g"]) == pytest.approx(float(r["im_g"]), rel=1e-12)
         assert int(r["exceeded"]) == (float(r["peak_strain_ue"]) >= 800.0)
     doc = json.loads((out / FRAGILITY_JSON).read_text())
@@ -95,6 +101,7 @@ def test_a_row_is_the_shake_of_that_record_at_that_intensity(stripes_two_workers
     base = excitation.base_motion(loaded.motion, "vertical", loaded.duration_s, dt, 0.6,
                              loaded.vertical_ratio, loaded.baseline)
     doc = response.summary(rig, response.shake(rig, base))
+    assert row["status"] == "ok" and row["error"] == ""
     for key in PEAK_KEYS:
         expected = doc[key]
         assert (row[key] == "" if expected is None else float(row[key]) == expected), key
@@ -196,6 +203,187 @@ def test_dask_local_cluster_gives_the_same_results(stripes_two_workers: Path,
         (stripes_two_workers / FRAGILITY_JSON).read_bytes()
 
 
+# --- the impact limit state and failed runs -------------------------------------------------
+
+
+@pytest.mark.parametrize(("text", "threshold", "label", "words"), [
+    ("impact", 0.0, "impact", "weight impact"),
+    (" impact ", 0.0, "impact", "weight impact"),
+    ("impact:250", 250.0, "impact:250", "weight impact force >= 250 N"),
+    ("impact:0.5", 0.5, "impact:0.5", "weight impact force >= 0.5 N"),
+])
+def test_impact_limit_state_parsing(text: str, threshold: float, label: str, words: str) -> None:
+    limit = parse_limit_state(text)
+    assert limit == LimitState("impact", threshold)
+    assert limit.label == label and limit.describe() == words
+    assert parse_limit_state(limit.label) == limit
+
+
+@pytest.mark.parametrize("text", ["impact:0", "impact:-3", "impact:x", "impact:inf",
+                                  "impact:nan", "impacts", "impact:1:2"])
+def test_bad_impact_limit_states(text: str) -> None:
+    with pytest.raises(CraneError, match="unknown limit state.*impact:N"):
+        parse_limit_state(text)
+
+
+@pytest.mark.parametrize(("count", "peak_n", "expected"), [
+    (0, 0.0, {"impact": False, "impact:100": False}),
+    (1, 99.9, {"impact": True, "impact:100": False}),
+    (2, 100.0, {"impact": True, "impact:100": True, "impact:100.5": False}),
+    (0, 150.0, {"impact": False, "impact:100": False}),  # no episode: no impact
+])
+def test_impact_reached(count: int, peak_n: float, expected: dict[str, bool]) -> None:
+    doc = {"weight_impact_count": count, "peak_weight_impact_n": peak_n, "uplift_count": 0,
+           "max_uplift_mm": 0.0, "slack_count": 0, "peak_strain_ue": 0.0}
+    assert {k: parse_limit_state(k).reached(doc) for k in expected} == expected
+
+
+MESSAGE = "1.234 s: weight and trolley interpenetrate by 12.0 mm, deeper than the guard"
+FAKE = ["--suite", "synthetic:2", "--im", "pga", "--limit-state", "impact:100",
+        "--duration", "1"]
+FAKE_STRIPES = [*FAKE, "--method", "stripes", "--levels", "0.2", "0.4", "0.6"]
+FAKE_IDA = [*FAKE, "--im-start", "0.1", "--im-step", "0.2", "--im-growth", "0",
+            "--resolution", "0.1", "--im-max", "1"]
+
+
+class _InProcess(executors.Executor):
+    """Runs in this process, so that the monkeypatched shake is the one called."""
+
+    workers = 1
+
+    def submit(self, spec: RunSpec) -> cf.Future:
+        future: cf.Future = cf.Future()
+        try:
+            future.set_result(run_one(spec))
+        except Exception as exc:
+            future.set_exception(exc)
+        return future
+
+    def wait_any(self, futures: Iterable[cf.Future]) -> set[cf.Future]:
+        return set(futures)
+
+    def close(self) -> None:
+        pass
+
+
+class FakeShake:
+    """No simulation: the weight strikes with 300 N x PGA/g x (1 + seed), an impact
+    once that is >= 100 N; the run ``failing`` (record name, design PGA [g]) raises
+    the guard's error. ``calls``: the shakes run, as (record, PGA)."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, float]] = []
+        self.failing = ("", 0.0)
+
+    def shake(self, rig: object, base: excitation.BaseMotion) -> excitation.BaseMotion:
+        self.calls.append((base.name, base.pga_g))
+        if base.name == self.failing[0] and base.pga_g == pytest.approx(self.failing[1]):
+            raise InterpenetrationError(MESSAGE)
+        return base
+
+    def summary(self, rig: object, base: excitation.BaseMotion) -> dict[str, object]:
+        force = 300.0 * base.pga_g * (1 + int(base.name.split()[-1]))
+        doc: dict[str, object] = dict.fromkeys(PEAK_KEYS, 0.0)
+        doc.update(record=base.name, uplift_count=0, slack_count=0,
+                   weight_impact_count=int(force >= 100.0),
+                   peak_weight_impact_n=force if force >= 100.0 else 0.0, wall_time_s=0.0)
+        return doc
+
+
+@pytest.fixture
+def fake(monkeypatch: pytest.MonkeyPatch) -> FakeShake:
+    faked = FakeShake()
+    monkeypatch.setattr(response, "shake", faked.shake)
+    monkeypatch.setattr(response, "summary", faked.summary)
+    monkeypatch.setattr(executors, "factory", lambda workers, scheduler: _InProcess)
+    return faked
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with open(path) as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_a_failed_run_is_journalled_and_the_stripes_leave_it_out(
+    fake: FakeShake, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fake.failing = ("kanai-tajimi seed 1", 0.4)
+    assert _run(FAKE_STRIPES, tmp_path) == 0
+    captured = capsys.readouterr()
+    assert len(fake.calls) == 6
+    journal = _rows(tmp_path / JOURNAL)
+    failed = [r for r in journal if r["status"] == "failed"]
+    assert len(journal) == 6 and len(failed) == 1
+    row = failed[0]
+    assert (row["record_key"], float(row["im_g"])) == ("synthetic:1", 0.4)
+    assert row["error"] == MESSAGE and row["record"] == "kanai-tajimi seed 1"
+    assert float(row["im_applied_g"]) == pytest.approx(0.4, rel=1e-12)
+    assert all(row[k] == "" for k in (*PEAK_KEYS, "exceeded", "wall_time_s"))
+    assert all(r["status"] == "ok" and r["error"] == "" for r in journal if r is not row)
+    results = _rows(tmp_path / RESULTS)
+    assert [r["status"] for r in results] == ["ok"] * 4 + ["failed", "ok"]
+    assert results[4]["error"] == MESSAGE
+    doc = json.loads((tmp_path / FRAGILITY_JSON).read_text())
+    assert doc["failed_runs"] == 1 and doc["runs"] == 6
+    # forces: seed 0 60, 120, 180 N; seed 1 120, (failed), 360 N
+    assert [(s["runs"], s["exceeded"], s["failed"]) for s in doc["stripes"]] == [
+        (2, 1, 0), (1, 1, 1), (2, 2, 0)]
+    assert doc["fit"] is not None and doc["fit"]["n"] == 5
+    assert "6 runs, 1 failed" in captured.out and "left out of the counts" in captured.out
+    assert f"run failed (journalled): synthetic:1 at pga 0.4 g: {MESSAGE}" in captured.err
+
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    fake.calls.clear()
+    assert _run(FAKE_STRIPES, tmp_path) == 0  # the resume repeats nothing, the failure included
+    assert fake.calls == []
+    after = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    del before[FRAGILITY_PNG], after[FRAGILITY_PNG]
+    assert after == before
+
+
+def test_ida_counts_a_failed_run_as_reaching_the_limit_state(
+    fake: FakeShake, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Seed 0 strikes with 30, 90, 150 N at 0.1, 0.3, 0.5 g: its run at 0.3 g fails,
+    so its capacity is 0.3 g (the fill's 0.2 and 0.25 g do not reach it), not 0.35 g."""
+    fake.failing = ("kanai-tajimi seed 0", 0.3)
+    assert _run(FAKE_IDA, tmp_path) == 0
+    doc = json.loads((tmp_path / FRAGILITY_JSON).read_text())
+    assert doc["failed_runs"] == 1
+    seed0, seed1 = doc["records"]
+    assert seed0["capacity_g"] == pytest.approx(0.3) and seed0["failed"] == 1
+    assert seed0["runs"] == 4
+    assert seed1["capacity_g"] == pytest.approx(0.2) and seed1["failed"] == 0
+    assert doc["fit"]["n"] == 2
+    out = capsys.readouterr().out
+    assert "1 failed" in out and "counted as reaching the limit state" in out
+    journal = (tmp_path / JOURNAL).read_bytes()
+    assert journal.count(b",failed,") == 1
+    fake.calls.clear()
+    assert _run(FAKE_IDA, tmp_path) == 0
+    assert fake.calls == [] and (tmp_path / JOURNAL).read_bytes() == journal
+
+
+def test_an_old_campaign_directory_is_refused_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    parser = argparse.ArgumentParser()
+    campaign_cli.add_parser(parser.add_subparsers())
+    manifest = campaign_cli.campaign_from_args(
+        parser.parse_args(["campaign", *STRIPES, "--out", str(tmp_path)])).manifest()
+    manifest["schema"] = 1
+    (tmp_path / MANIFEST).write_text(json.dumps(manifest))
+    old = [c for c in COLUMNS if c not in ("status", "error", "weight_impact_count",
+                                           "peak_weight_impact_n", "max_weight_rise_mm",
+                                           "min_weight_clearance_mm")]
+    old[old.index("max_taut_swing_deg")] = "weight_swing_deg"
+    (tmp_path / JOURNAL).write_text(",".join(old) + "\n")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    line = _one_line_error(capsys, [*STRIPES, "--out", str(tmp_path)])
+    assert "schema 1" in line and "schema 2" in line and "another --out" in line
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
 # --- bad input ----------------------------------------------------------------------------
 
 
@@ -217,6 +405,8 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], args: list[str]) -> str:
     (("--im", "pgv"), ("invalid choice", "'pgv'", "pga", "sa-t1")),
     (("--limit-state", "collapse"), "unknown limit state"),
     (("--limit-state", "strain:-5"), "unknown limit state"),
+    (("--limit-state", "impact:0"), ("unknown limit state", "impact:N (N > 0 newtons)")),
+    (("--limit-state", "impact:heavy"), "unknown limit state"),
     (("--levels", "0.3", "0.3", "0.9"), "strictly increasing"),
     (("--levels", "0.9", "0.3"), "strictly increasing"),
     (("--method", "cloud"), ("invalid choice", "'cloud'", "ida", "stripes")),

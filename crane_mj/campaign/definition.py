@@ -1,6 +1,7 @@
 """What a campaign is: its limit state, record suite, intensity measure and method.
 
-Intensities in g, uplift thresholds in mm, strain thresholds in microstrain.
+Intensities in g, uplift thresholds in mm, strain thresholds in microstrain,
+impact thresholds in N.
 Entry points: :func:`parse_limit_state`, :func:`parse_suite`, :class:`Campaign`
 (its manifest and the :class:`RunSpec` of one run). See ``docs/campaign.md``.
 """
@@ -21,19 +22,24 @@ from crane_mj.seismic.sources import Source
 IMS: tuple[str, ...] = ("pga", "sa-t1")
 """Intensity measures (both in g)."""
 
+LIMIT_STATES = ("uplift:MM (MM >= 0 mm), slack, strain:UE (UE > 0 microstrain), impact, "
+                "impact:N (N > 0 newtons)")
+"""The limit states ``--limit-state`` accepts, in words (:func:`parse_limit_state`)."""
+
 METHODS: tuple[str, ...] = ("ida", "stripes")
 """Incremental dynamic analysis (hunt-and-fill) or multiple stripes."""
 
-MANIFEST_SCHEMA = 1
-"""Version of the manifest and journal layout."""
+MANIFEST_SCHEMA = 2
+"""Version of the manifest and journal layout (2: run status, error and the weight's impacts)."""
 
 
 @dataclass(frozen=True)
 class LimitState:
     """A limit state on a shake's summary.
 
-    ``kind`` is uplift, slack or strain; ``threshold`` is in mm (uplift) or
-    microstrain (strain), 0 for slack.
+    ``kind`` is uplift, slack, strain or impact; ``threshold`` is in mm
+    (uplift), microstrain (strain) or N (impact: the peak contact force on the
+    weight), 0 for slack and for any impact.
     """
 
     kind: str
@@ -42,7 +48,9 @@ class LimitState:
     @property
     def label(self) -> str:
         """The limit state as the command line spells it (``uplift:2``)."""
-        return "slack" if self.kind == "slack" else f"{self.kind}:{self.threshold:g}"
+        if self.kind == "slack" or (self.kind == "impact" and self.threshold == 0):
+            return self.kind
+        return f"{self.kind}:{self.threshold:g}"
 
     def describe(self) -> str:
         """The limit state in words, with its unit."""
@@ -50,6 +58,9 @@ class LimitState:
             return f"trolley uplift >= {self.threshold:g} mm"
         if self.kind == "strain":
             return f"peak strain >= {self.threshold:g} microstrain"
+        if self.kind == "impact":
+            return ("weight impact" if self.threshold == 0
+                    else f"weight impact force >= {self.threshold:g} N")
         return "cord slack"
 
     def reached(self, doc: dict[str, Any]) -> bool:
@@ -58,15 +69,18 @@ class LimitState:
             return doc["uplift_count"] > 0 and doc["max_uplift_mm"] >= self.threshold
         if self.kind == "strain":
             return doc["peak_strain_ue"] >= self.threshold
+        if self.kind == "impact":
+            return (doc["weight_impact_count"] > 0
+                    and doc["peak_weight_impact_n"] >= self.threshold)
         return doc["slack_count"] > 0
 
 
 def parse_limit_state(text: str) -> LimitState:
-    """``uplift:MM`` (MM >= 0), ``slack`` or ``strain:UE`` (UE > 0); CraneError otherwise."""
+    """The limit state spelled ``text`` (one of :data:`LIMIT_STATES`); CraneError otherwise."""
     kind, _, value = text.strip().partition(":")
-    if kind == "slack" and not value:
-        return LimitState("slack")
-    if kind in ("uplift", "strain") and value:
+    if kind in ("slack", "impact") and not value:
+        return LimitState(kind)
+    if kind in ("uplift", "strain", "impact") and value:
         try:
             threshold = float(value)
         except ValueError:
@@ -74,8 +88,7 @@ def parse_limit_state(text: str) -> LimitState:
         ok = math.isfinite(threshold) and (threshold > 0 or (kind == "uplift" and threshold == 0))
         if ok:
             return LimitState(kind, threshold)
-    raise CraneError(f"unknown limit state {text!r}; allowed: uplift:MM (MM >= 0 mm), slack, "
-                     "strain:UE (UE > 0 microstrain)")
+    raise CraneError(f"unknown limit state {text!r}; allowed: {LIMIT_STATES}")
 
 
 @dataclass(frozen=True)

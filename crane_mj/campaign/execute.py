@@ -17,6 +17,7 @@ from crane_mj.campaign.journal import Journal, RunKey
 from crane_mj.campaign.outdir import JOURNAL, open_out
 from crane_mj.campaign.plan import make_plan
 from crane_mj.campaign.progress import Progress
+from crane_mj.campaign.runner import FAILED
 from crane_mj.common.errors import CraneError
 
 _WORKER_DEATHS = ("BrokenProcessPool", "KilledWorker")
@@ -41,7 +42,8 @@ def execute(campaign: Campaign, out: Path, executor_factory: Callable[[], Execut
             stream: TextIO | None = None) -> dict[RunKey, dict[str, Any]]:
     """Run (or resume) ``campaign`` into ``out``; the rows of every planned run.
 
-    The journal's finished runs are not repeated. The executor is made (and
+    The journal's finished runs (failed ones too) are not repeated; a run
+    that fails is noted on the stream as it comes. The executor is made (and
     ``out`` created) only when runs remain. Progress goes to ``stream``
     (default stderr).
     """
@@ -67,6 +69,9 @@ def execute(campaign: Campaign, out: Path, executor_factory: Callable[[], Execut
                 spec = in_flight.pop(future)
                 row = _row(future, spec)
                 journal.append(row)
+                if row["status"] == FAILED:
+                    progress.note(f"run failed (journalled): {spec.record.key} at {spec.im} "
+                                  f"{spec.level_g:g} g: {row['error']}")
                 plan.record(spec, row)
                 for nxt in plan.next_runs():
                     in_flight[executor.submit(nxt)] = nxt

@@ -19,8 +19,8 @@ from crane_mj.common.errors import CraneError
 RunKey = tuple[str, str]
 """A run's identity: the suite entry and the exact intensity's ``repr``."""
 
-_INTEGER_COLUMNS = ("uplift_count", "slack_count", "exceeded")
-_TEXT_COLUMNS = ("record_key", "record")
+_INTEGER_COLUMNS = ("uplift_count", "slack_count", "weight_impact_count", "exceeded")
+_TEXT_COLUMNS = ("record_key", "record", "status", "error")
 
 
 def run_key(record_key: str, level: float) -> RunKey:

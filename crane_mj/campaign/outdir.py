@@ -1,7 +1,8 @@
 """The campaign directory ``--out``: its files and the manifest that guards it.
 
 Entry point: :func:`open_out`, which refuses a directory holding another
-campaign (or campaign files without a manifest). See ``docs/campaign.md``.
+campaign, one of an older layout, or campaign files without a manifest. See
+``docs/campaign.md``.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ OUR_FILES = (MANIFEST, JOURNAL, RESULTS, FRAGILITY_JSON, FRAGILITY_PNG)
 def open_out(out: Path, manifest: dict[str, Any], create: bool = True) -> None:
     """Check that ``out`` is new or holds this campaign; if ``create``, make it.
 
-    A missing manifest is written when ``create``; one that differs from
-    ``manifest`` is a one-line CraneError naming the differing keys.
+    A missing manifest is written when ``create``; one of another schema, or
+    that differs from ``manifest``, is a one-line CraneError (naming the
+    differing keys).
     """
     if out.exists() and not out.is_dir():
         raise CraneError(f"{out}: not a directory")
@@ -36,6 +38,11 @@ def open_out(out: Path, manifest: dict[str, Any], create: bool = True) -> None:
             found = json.loads(path.read_text())
         except (OSError, ValueError):
             raise CraneError(f"{path}: unreadable campaign manifest; not overwriting") from None
+        schema = found.get("schema") if isinstance(found, dict) else None
+        if schema != manifest["schema"]:
+            raise CraneError(f"{out} holds a campaign of schema {schema}; this crane-mj reads "
+                             f"schema {manifest['schema']} only (other journal columns): "
+                             "use another --out")
         if found != manifest:
             diff = sorted(k for k in set(found) | set(manifest) if found.get(k) != manifest.get(k))
             raise CraneError(f"{out} holds a different campaign (differs in {', '.join(diff)}); "

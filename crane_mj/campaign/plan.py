@@ -3,7 +3,8 @@
 A plan hands out the runs that are ready (:meth:`Plan.next_runs`), takes each
 finished run's row back (:meth:`Plan.record`) and says when it is complete
 (:attr:`Plan.done`). Runs finished by an earlier attempt (the journal's rows)
-are replayed, never handed out. Intensities in g. Entry point: :func:`make_plan`.
+are replayed, never handed out; a failed run's row is a result too. Intensities
+in g. Entry point: :func:`make_plan`.
 """
 
 from __future__ import annotations
@@ -15,12 +16,18 @@ import numpy as np
 
 from crane_mj.campaign.definition import Campaign, RunSpec
 from crane_mj.campaign.journal import RunKey, run_key
+from crane_mj.campaign.runner import FAILED
 from crane_mj.seismic import fragility
 
 Row = dict[str, Any]
 
 TYPICAL_IDA_RUNS = 10.0
 """Runs per record assumed for the IDA progress estimate until a record has finished."""
+
+
+def ida_verdict(row: Row) -> bool:
+    """Whether IDA counts ``row`` as reaching the limit state: it did, or the run failed."""
+    return row["status"] == FAILED or bool(row["exceeded"])
 
 
 class Plan(Protocol):
@@ -95,7 +102,7 @@ class IdaPlan:
     """IDA: a hunt-and-fill per record, one run in flight per unfinished record.
 
     Each record's next intensity depends on its last verdict
-    (:class:`~crane_mj.seismic.fragility.HuntFill`).
+    (:class:`~crane_mj.seismic.fragility.HuntFill`, :func:`ida_verdict`).
     """
 
     def __init__(self, campaign: Campaign, finished: Mapping[RunKey, Row]) -> None:
@@ -114,7 +121,7 @@ class IdaPlan:
 
     def _tell(self, spec: RunSpec, row: Row) -> None:
         self._rows[run_key(spec.record.key, spec.level_g)] = row
-        self.hunts[spec.record.key].tell(spec.level_g, bool(row["exceeded"]))
+        self.hunts[spec.record.key].tell(spec.level_g, ida_verdict(row))
 
     def _advance(self, key: str) -> None:
         """Replay the hunt of ``key`` through the finished rows; queue its next run."""

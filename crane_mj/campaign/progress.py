@@ -1,6 +1,7 @@
 """The campaign's progress line on stderr: runs done [/ total], ETA, the current run.
 
-Entry point: :class:`Progress`. Times in seconds, shown as H:MM:SS.
+Entry point: :class:`Progress` (and its notes of failed runs). Times in
+seconds, shown as H:MM:SS.
 """
 
 from __future__ import annotations
@@ -54,6 +55,13 @@ class Progress:
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
+
+
+    def note(self, text: str) -> None:
+        """``text`` on a line of its own (a failed run); the progress line follows it."""
+        self.stream.write(("\r\x1b[2K" if self.tty else "") + text + "\n")
+        self.stream.flush()
+        self._last = -math.inf
 
 
 def _clock(seconds: float) -> str:

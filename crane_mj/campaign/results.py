@@ -1,8 +1,9 @@
 """A finished campaign's results: the fragility fit and the files that hold it.
 
-Intensities in g. Entry points: :func:`analyse` (the fragility document),
-:func:`write_results` (``results.csv``, ``fragility.json``, ``fragility.png``).
-See ``docs/campaign.md``.
+Intensities in g. Failed runs are left out of the stripes' counts and count
+as reaching the limit state in IDA. Entry points: :func:`analyse` (the
+fragility document), :func:`write_results` (``results.csv``,
+``fragility.json``, ``fragility.png``). See ``docs/campaign.md``.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from crane_mj.campaign.definition import Campaign
 from crane_mj.campaign.journal import csv_line, header_line, run_key
 from crane_mj.campaign.outdir import FRAGILITY_JSON, FRAGILITY_PNG, RESULTS
 from crane_mj.campaign.plan import IdaPlan
+from crane_mj.campaign.runner import FAILED, OK
 from crane_mj.common import outputs
 from crane_mj.seismic import fragility
 
@@ -30,13 +32,15 @@ def sorted_rows(campaign: Campaign, rows: Iterable[dict[str, Any]]) -> list[dict
 
 def _stripes(campaign: Campaign, rows: list[dict[str, Any]], doc: dict[str, Any]
              ) -> fragility.Fit:
-    """Count each stripe's runs and exceedances into ``doc``; the binomial fit."""
+    """Count each stripe's finished runs, exceedances and failures into ``doc``; the fit."""
     assert campaign.levels is not None
     levels = list(campaign.levels)
-    n = [sum(1 for r in rows if r["im_g"] == x) for x in levels]
-    z = [sum(r["exceeded"] for r in rows if r["im_g"] == x) for x in levels]
-    doc["stripes"] = [{"im_g": x, "runs": a, "exceeded": b}
-                      for x, a, b in zip(levels, n, z, strict=True)]
+    ok = [r for r in rows if r["status"] == OK]
+    n = [sum(1 for r in ok if r["im_g"] == x) for x in levels]
+    z = [sum(r["exceeded"] for r in ok if r["im_g"] == x) for x in levels]
+    failed = [sum(1 for r in rows if r["im_g"] == x and r["status"] == FAILED) for x in levels]
+    doc["stripes"] = [{"im_g": x, "runs": a, "exceeded": b, "failed": c}
+                      for x, a, b, c in zip(levels, n, z, failed, strict=True)]
     return fragility.fit_stripes(levels, n, z)
 
 
@@ -52,7 +56,9 @@ def _ida(campaign: Campaign, rows: list[dict[str, Any]], doc: dict[str, Any]) ->
         per_record.append({"record_key": rec.key, "record": names[rec.key],
                            "capacity_g": hunt.capacity,
                            "censored_above_g": hunt.lo if hunt.censored else None,
-                           "runs": len(hunt.evaluations)})
+                           "runs": len(hunt.evaluations),
+                           "failed": sum(1 for r in rows if r["record_key"] == rec.key
+                                         and r["status"] == FAILED)})
         if hunt.censored:
             censored.append(hunt.lo)
         else:
@@ -74,6 +80,7 @@ def analyse(campaign: Campaign, rows: list[dict[str, Any]]) -> dict[str, Any]:
         "variant": campaign.variant,
         "component": campaign.component,
         "runs": len(rows),
+        "failed_runs": sum(1 for r in rows if r["status"] == FAILED),
     }
     try:
         fit = (_stripes if campaign.method == "stripes" else _ida)(campaign, rows, doc)
@@ -90,7 +97,7 @@ def analyse(campaign: Campaign, rows: list[dict[str, Any]]) -> dict[str, Any]:
 def empirical_points(doc: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """The empirical fragility points (IM [g], probability) of a fragility document."""
     if doc["method"] == "stripes":
-        s = doc["stripes"]
+        s = [x for x in doc["stripes"] if x["runs"]]  # a stripe of failed runs has no point
         return fragility.empirical_stripes([x["im_g"] for x in s], [x["runs"] for x in s],
                                            [x["exceeded"] for x in s])
     caps = [r["capacity_g"] for r in doc["records"] if r["capacity_g"] is not None]

@@ -2,7 +2,8 @@
 
 Intensities in g (:func:`intensity_g`); the row's columns are :data:`COLUMNS`,
 in the shake summary's units. Entry point: :func:`run_one`, a pure function of
-its :class:`~crane_mj.campaign.definition.RunSpec`, executed in worker processes.
+its :class:`~crane_mj.campaign.definition.RunSpec`, executed in worker processes;
+a shake that fails (the guard, a divergence) gives a row of status "failed".
 """
 
 from __future__ import annotations
@@ -14,10 +15,14 @@ from typing import Any
 import numpy as np
 
 from crane_mj.campaign.definition import RunSpec
+from crane_mj.common.errors import CraneError
 from crane_mj.paper import reference
 from crane_mj.rig.compiled import Rig, make_rig
 from crane_mj.seismic import excitation, response, sources, spectra
 from crane_mj.seismic.motion import STANDARD_GRAVITY_M_S2
+
+OK, FAILED = "ok", "failed"
+"""A row's status: the shake finished, or it raised (its message in ``error``)."""
 
 SA_DAMPING = 0.05
 """Damping ratio of the Sa(T1) intensity measure."""
@@ -39,13 +44,17 @@ PEAK_KEYS: tuple[str, ...] = (
     "max_uplift_mm",
     "slack_count",
     "peak_cord_tension_n",
-    "weight_swing_deg",
+    "max_taut_swing_deg",
+    "max_weight_rise_mm",
+    "min_weight_clearance_mm",
+    "weight_impact_count",
+    "peak_weight_impact_n",
 )
 """The shake summary's peaks and counts kept per run (:func:`crane_mj.seismic.response.summary`)."""
 
 COLUMNS: tuple[str, ...] = (
     "record_key", "record", "im_g", "im_applied_g", "scale_factor", *PEAK_KEYS,
-    "exceeded", "wall_time_s",
+    "exceeded", "status", "error", "wall_time_s",
 )
 """A run's row: the journal's and the results' columns (``docs/campaign.md``)."""
 
@@ -86,7 +95,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 
     The record is loaded and baseline-corrected as ``crane-mj shake`` does,
     its IM measured unscaled, the motion scaled by level / IM, and shaken on
-    the variant's rig at the model's timestep.
+    the variant's rig at the model's timestep. A CraneError raised by the
+    shake (interpenetration, divergence) is the run's result: a row of status
+    "failed" with the message in one line and no peaks or verdict.
     """
     the_rig = _rig(spec.variant)
     dt = float(the_rig.model.opt.timestep)
@@ -99,16 +110,21 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     unit = base(None)
     scale = spec.level_g / intensity_g(unit, spec.im)
     applied = base(scale * unit.pga_g)
-    result = response.shake(the_rig, applied)
-    doc = response.summary(the_rig, result)
     row: dict[str, Any] = {
         "record_key": spec.record.key,
-        "record": doc["record"],
+        "record": applied.name,
         "im_g": spec.level_g,
         "im_applied_g": intensity_g(applied, spec.im),
         "scale_factor": applied.pga_g / unit.pga_g,
     }
+    try:
+        result = response.shake(the_rig, applied)
+    except CraneError as exc:
+        row.update(dict.fromkeys((*PEAK_KEYS, "exceeded", "wall_time_s")))
+        row.update(status=FAILED, error=" ".join(str(exc).split()))
+        return row
+    doc = response.summary(the_rig, result)
     row.update({k: doc[k] for k in PEAK_KEYS})
-    row["exceeded"] = int(spec.limit_state.reached(doc))
-    row["wall_time_s"] = doc["wall_time_s"]
+    row.update(exceeded=int(spec.limit_state.reached(doc)), status=OK, error="",
+               wall_time_s=doc["wall_time_s"])
     return row

@@ -28,8 +28,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--suite", required=True, help="fema-farfield (44 components) or synthetic:N")
     p.add_argument("--im", required=True, choices=definition.IMS,
                    help="intensity measure (both in g)")
-    p.add_argument("--limit-state", required=True,
-                   help="uplift:MM (trolley lifts off >= MM mm), slack, strain:UE (microstrain)")
+    p.add_argument("--limit-state", required=True, metavar="LS",
+                   help="uplift:MM (trolley lifts off >= MM mm), slack (the cord slackens), "
+                   "strain:UE (peak strain >= UE microstrain), impact (the weight strikes the "
+                   "hanger or the foundation), impact:N (with a contact force >= N newtons)")
     p.add_argument("--method", choices=definition.METHODS, default="ida",
                    help="ida (hunt-and-fill, default) or stripes")
     p.add_argument("--levels", type=argtypes.positive_list, nargs="+", action=argtypes.Flatten,
@@ -106,7 +108,12 @@ def run(args: argparse.Namespace) -> None:
 def print_table(doc: dict[str, Any]) -> None:
     """The fragility fit of ``doc`` as a short table (or why there is none)."""
     print(f"fragility of {doc['limit_state_description']} ({doc['method']}, {doc['runs']} runs, "
-          f"{doc['suite']}, {doc['component']}, variant {doc['variant']})")
+          f"{doc['failed_runs']} failed, {doc['suite']}, {doc['component']}, "
+          f"variant {doc['variant']})")
+    if doc["failed_runs"]:
+        counted = ("left out of the counts" if doc["method"] == "stripes"
+                   else "counted as reaching the limit state")
+        print(f"  failed runs: {counted}; their errors are in results.csv")
     fit = doc["fit"]
     if fit is None:
         print(f"  {doc['note']}")

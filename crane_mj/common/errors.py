@@ -7,3 +7,7 @@ class CraneError(Exception):
 
 class SimulationDivergedError(CraneError):
     """The simulation produced non-finite or exploding numbers."""
+
+
+class InterpenetrationError(CraneError):
+    """Two bodies of the rig interpenetrated deeper than params.GUARD_PENETRATION_M."""
