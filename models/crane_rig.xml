@@ -49,8 +49,8 @@
     <material name="invisible" rgba="0 0 0 0"/>
   </asset>
   <default>
-    <!-- no geom collides by contype/conaffinity: the one contact is the explicit
-         pair trolley_contact; no mass from density: each mass is given -->
+    <!-- no geom collides by contype/conaffinity: the contacts are the explicit
+         pairs; no mass from density: each mass is given -->
     <geom contype="0" conaffinity="0" density="0"/>
     <default class="visual">
       <geom group="2" contype="0" conaffinity="0"/>
@@ -77,9 +77,17 @@
           pos="1.52 0 -0.438" size="0.02 0.03 0.412"
           material="dark_steel"/>
     <geom name="guide_rope_0_visual" class="visual" type="cylinder" size="0.0015"
-          fromto="0.7 0.035 -0.85 0.7 0.035 0.45" material="rope"/>
+          fromto="0.7 -0.035 -0.85 0.7 -0.035 0.45" material="rope"/>
     <geom name="guide_rope_1_visual" class="visual" type="cylinder" size="0.0015"
-          fromto="0.82 0.035 -0.85 0.82 0.035 0.45" material="rope"/>
+          fromto="0.82 -0.035 -0.85 0.82 -0.035 0.45" material="rope"/>
+    <geom name="guide_crossbar_visual" class="visual" type="cylinder" size="0.004"
+          fromto="0.7 -0.035 0.446 0.82 -0.035 0.446" material="dark_steel"/>
+    <!-- the foundation plate on the floor, under the weight: the hook's thread is
+         tied to it, and the weight strikes it if it falls that far -->
+    <geom name="foundation_collision" class="collision" type="box"
+          pos="0.76 0.045 -0.845" size="0.08 0.05 0.005"/>
+    <geom name="foundation_visual" class="visual" type="box"
+          pos="0.76 0.045 -0.845" size="0.08 0.05 0.005" material="dark_steel"/>
     <!-- the ground end of the damper_ground tendon, 1 m below midspan -->
     <site name="ground_anchor_site" pos="0.76 0 -1" size="0.003"/>
     <body name="seg_0" pos="0 0 0">
@@ -198,28 +206,45 @@
             material="dark_steel"/>
     </body>
     <body name="trolley" pos="0.76 0 0.021">
-      <joint name="trolley_z" type="slide" axis="0 0 1"/>
+      <!-- its range stops the frame's top at the guide ropes' crossbar (a limit
+           adds a constraint row only when reached), struck like the weight's
+           strikes below; the bridge bounds it from below -->
+      <joint name="trolley_z" type="slide" axis="0 0 1" range="-0.871 0.366"
+             solreflimit="-1964960.43579 -350.499687828" solimplimit="0.95 0.95 0.001 0.5 2"/>
       <!-- slide joints only: the rotational inertia is never used -->
       <inertial pos="0 0 0.02" mass="1.9" diaginertia="0.002 0.002 0.002"/>
       <geom name="wheel_collision" class="collision" type="sphere" size="0.015"/>
       <geom name="wheel_visual" class="visual" type="sphere" size="0.015" material="rubber"/>
-      <geom name="trolley_frame_visual" class="visual" type="box" pos="0 0 0.035"
-            size="0.08 0.05 0.02" material="trolley_paint"/>
+      <!-- the frame, massless: the weight strikes it when it swings past the hanger -->
+      <geom name="trolley_frame_collision" class="collision" type="box" pos="0 0 0.035" size="0.08 0.05 0.02"/>
+      <geom name="trolley_frame_visual" class="visual" type="box" pos="0 0 0.035" size="0.08 0.05 0.02"
+            material="trolley_paint"/>
+      <!-- the hanger, the bracket under the frame the cord hangs from: massless,
+           its underside at the cord's top end, so the weight's top strikes it
+           when the cord's length reaches zero -->
+      <geom name="hanger_collision" class="collision" type="box"
+            pos="0 0.045 0.0075" size="0.035 0.028 0.0075"/>
+      <geom name="hanger_visual" class="visual" type="box"
+            pos="0 0.045 0.0075" size="0.035 0.028 0.0075" material="dark_steel"/>
       <site name="trolley_acc_site" pos="0 0 0.035" size="0.006"/>
-      <!-- the touch sensor sums the normal force of the contacts inside this
-           sphere: the wheel's, a little larger than the wheel -->
-      <site name="wheel_touch_site" pos="0 0 0" size="0.0195"/>
-      <site name="cord_top_site" pos="0 0.035 0" size="0.003"/>
+      <!-- the touch sensor sums the normal force of the trolley's contacts inside
+           this sphere: the wheel's (a little larger than the wheel), not the
+           hanger's, which lie beyond it -->
+      <site name="wheel_touch_site" pos="0 0 0" size="0.0165"/>
+      <site name="cord_top_site" pos="0 0.045 0" size="0.003"/>
       <!-- the top end of the trolley_bridge tendon, 1000 m above the wheel -->
       <site name="lever_top_site" pos="0 0 1000" size="0.003"/>
     </body>
-    <body name="weight" pos="0.76 0.035 -0.319">
+    <body name="weight" pos="0.76 0.045 -0.319">
       <joint name="weight_x" type="slide" axis="1 0 0"/>
       <joint name="weight_z" type="slide" axis="0 0 1"/>
       <inertial pos="0 0 0" mass="2.63" diaginertia="0.003 0.003 0.003"/>
-      <geom name="weight_visual" class="visual" type="cylinder" size="0.035 0.04"
+      <geom name="weight_collision" class="collision" type="cylinder" size="0.025 0.04"/>
+      <geom name="weight_visual" class="visual" type="cylinder" size="0.025 0.04"
             material="weight_paint"/>
       <site name="weight_acc_site" pos="0 0 0" size="0.006"/>
+      <!-- the weight_impact touch sensor's volume: the cylinder with 2 mm to spare -->
+      <site name="weight_impact_site" type="box" size="0.027 0.027 0.042"/>
       <site name="cord_bottom_site" pos="0 0 0.04" size="0.003"/>
     </body>
   </worldbody>
@@ -236,6 +261,22 @@
     <pair name="trolley_contact" geom1="wheel_collision" geom2="seg_10_collision" condim="1"
           solref="-89535836.0684 0"
           solimp="0.001 0.001 0.001 0.5 2"/>
+    <!-- the weight's strikes, on the hanger (the cord at zero length), on the
+         trolley's frame (the weight swung past the hanger) and on the foundation:
+         frictionless (condim 1), as the paper's model has no friction.
+         solref in the direct form (-k, -b) per unit effective mass: a spring-damper,
+         k = omega^2 and b = 2 zeta omega, that only pushes, with zeta and omega
+         such that its rebound over approach speed is the restitution
+         0.5 and its push lasts 0.002 s
+         (generator.impact_solref). solimp: a constant impedance d = 0.95,
+         at which MuJoCo applies that k and b (it divides a direct solref by d).
+         A contact forms only on touching: none while the weight hangs free -->
+    <pair name="weight_hanger" geom1="weight_collision" geom2="hanger_collision" condim="1"
+          solref="-1964960.43579 -350.499687828" solimp="0.95 0.95 0.001 0.5 2"/>
+    <pair name="weight_trolley_frame" geom1="weight_collision" geom2="trolley_frame_collision"
+          condim="1" solref="-1964960.43579 -350.499687828" solimp="0.95 0.95 0.001 0.5 2"/>
+    <pair name="weight_foundation" geom1="weight_collision" geom2="foundation_collision"
+          condim="1" solref="-1964960.43579 -350.499687828" solimp="0.95 0.95 0.001 0.5 2"/>
   </contact>
   <equality>
     <!-- supports' solref: time constant 0.0002 s, critically damped:
@@ -246,10 +287,10 @@
          weight_z there when it holds the rig, and releases it by deactivating it -->
     <joint name="hook" joint1="weight_z" polycoef="0 0 0 0 0" solref="0.0002 1"/>
     <!-- the bilateral contact, inactive in the file: crane_mj activates it (and
-         disables contacts) for the linear-geometry and linear variants, whose trolley
-         cannot lift off. It holds trolley_bridge at its touching length with the
-         stiffness C2: solref direct, calibrated as the contact's; solimp as the
-         contact's -->
+         turns the trolley_contact pair off) for the linear-geometry and linear
+         variants, whose trolley cannot lift off. It holds trolley_bridge at its
+         touching length with the stiffness C2: solref direct, calibrated as the
+         contact's; solimp as the contact's -->
     <tendon name="bilateral_contact" tendon1="trolley_bridge" polycoef="0 0 0 0 0"
             active="false" solref="-268465409.342 0"
             solimp="0.001 0.001 0.001 0.5 2"/>
@@ -292,6 +333,21 @@
     <accelerometer name="weight_acc" site="weight_acc_site"/>
     <!-- the wheel's normal force [N]: 0 while the trolley is off the bridge -->
     <touch name="contact_force" site="wheel_touch_site"/>
+    <!-- the normal force of the weight's strikes [N], top or bottom -->
+    <touch name="weight_impact" site="weight_impact_site"/>
+    <!-- signed gaps [m], negative: the depth of an interpenetration, from the
+         collision geoms (a distance sensor on a body reads all its geoms: on the
+         trolley, the visual twins have their collision geoms' shapes, so none
+         reads a false penetration) -->
+    <distance name="gap_weight_trolley" geom1="weight_collision" body2="trolley"
+              cutoff="1"/>
+    <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"
+              cutoff="1"/>
+    <!-- the weight hangs clear of the bar: this gap stays wide -->
+    <distance name="gap_weight_bridge" geom1="weight_collision" geom2="seg_10_collision"
+              cutoff="1"/>
+    <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_10_collision"
+              cutoff="1"/>
     <framepos name="midspan_pos" objtype="site" objname="midspan_site"/>
     <jointpos name="trolley_z_pos" joint="trolley_z"/>
     <jointpos name="weight_z_pos" joint="weight_z"/>

@@ -31,7 +31,8 @@
 
   <worldbody>
     <light name="front" pos="0.76 -2 2" dir="0 1 -1"/>
-    <!-- scenery: the rig stands on its supports, nothing touches the floor -->
+    <!-- scenery: the rig stands on its supports; what the weight can strike is
+         the rig's foundation plate, this floor touches nothing -->
     <geom name="floor" type="plane" pos="0.76 0 -0.85" size="0 0 0.05"
           material="groundplane" contype="0" conaffinity="0"/>
     <!-- the side view, across the rig's plane -->

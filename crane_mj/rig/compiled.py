@@ -3,10 +3,11 @@
 The variants differ only in two switches (:mod:`crane_mj.rig.variants`):
 
 - contact: one-sided, the MuJoCo contact pair ``trolley_contact`` (C2 in
-  compression, nothing when the trolley lifts off); or bilateral, the contact
-  pair off and the soft equality ``bilateral_contact`` on, holding the
+  compression, nothing when the trolley lifts off); or bilateral, that pair
+  off and the soft equality ``bilateral_contact`` on, holding the
   ``trolley_bridge`` tendon at its touching length with the stiffness C2 (it
-  pulls as it pushes, so the trolley cannot lift off);
+  pulls as it pushes, so the trolley cannot lift off). The weight's strikes
+  (pairs ``weight_hanger``, ``weight_foundation``) are on in every variant;
 - cord: through the ``cord_law`` actuator's callback, always: the law (with
   slack, or on |x| for the bilateral variant) or the linear 680 N/m
   (one-sided, or bilateral); see :mod:`crane_mj.rig.callback`.
@@ -145,16 +146,25 @@ class Rig:
         return _numeric(self.model, "section_height")
 
 
+PAIR_OFF_MARGIN_M = -1.0e10
+"""The margin [m] that switches a contact pair off: MuJoCo keeps a pair's
+contact only where the geoms' distance is below its margin, and has no
+per-pair switch."""
+
+
 def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
-    """Set the model's contact and cord switches for ``variant`` (in place)."""
+    """Set the model's contact and cord switches for ``variant`` (in place).
+
+    Contacts stay enabled in every variant (the weight's strikes); a bilateral
+    variant switches off only the ``trolley_contact`` pair, by its margin.
+    """
     cord_id = model.tendon("cord").id
     cordlaw.Mode.of(variant).write(model)
     model.tendon_stiffness[cord_id] = 0.0
-    contact_bit = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    if variant.one_sided_contact:
-        model.opt.disableflags &= ~contact_bit
-    else:
-        model.opt.disableflags |= contact_bit
+    model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    # 0: the file's margin, a contact on touching
+    model.pair_margin[model.pair("trolley_contact").id] = (
+        0.0 if variant.one_sided_contact else PAIR_OFF_MARGIN_M)
     model.eq_active0[model.equality("bilateral_contact").id] = not variant.one_sided_contact
 
 

@@ -3,13 +3,16 @@
 The committed files are generated, so every number in them comes from
 :mod:`crane_mj.rig.params`; ``tests/test_model_file.py`` fails when they are
 stale. Regenerate with ``python -m crane_mj.rig.generator``. This module
-computes what the text needs (the contact's calibrated solrefs, the keyframes)
-and :mod:`crane_mj.rig.mjcf_text` writes it; ``docs/model.md`` describes the
-model. Units: SI. Entry points: :data:`SCENE_PATH`, :func:`build`, :func:`main`.
+computes what the text needs (the contact's calibrated solrefs, the weight's
+strikes' solref, the keyframes) and :mod:`crane_mj.rig.mjcf_text` writes it;
+``docs/model.md`` describes the model. Units: SI. Entry points:
+:data:`SCENE_PATH`, :func:`build`, :func:`main`.
 """
 
 from __future__ import annotations
 
+import cmath
+import math
 import sys
 import textwrap
 from importlib import resources
@@ -126,18 +129,66 @@ def calibrated_solrefs() -> tuple[tuple[float, float], tuple[float, float]]:
     ``trolley_bridge`` tendon. ``tests/test_rig.py`` measures the resulting
     stiffness of both in a static equilibrium.
     """
-    provisional = callback.compile_xml(mjcf_text.rig_xml((-1.0, 0.0), (-1.0, 0.0), ""))
+    provisional = callback.compile_xml(
+        mjcf_text.rig_xml((-1.0, 0.0), (-1.0, 0.0), impact_solref(), ""))
     contact = _row_slope(provisional, mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS, False)
     provisional.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     bilateral = _row_slope(provisional, mujoco.mjtConstraint.mjCNSTR_EQUALITY, True)
     return (-P.CONTACT_STIFFNESS_N_M / contact, 0.0), (-P.CONTACT_STIFFNESS_N_M / bilateral, 0.0)
 
 
+def _push_end(zeta: float) -> float:
+    """Phase omega_d t [rad] at which a unit-mass spring-damper struck at rest stops pushing.
+
+    Penetration x = exp(-zeta omega t) sin(omega_d t) / omega_d per unit approach
+    speed; the push omega^2 x + 2 zeta omega x' falls to zero at this phase.
+    """
+    s = math.sqrt(1.0 - zeta * zeta)
+    return math.pi - math.atan2(2.0 * zeta * s, 1.0 - 2.0 * zeta * zeta)
+
+
+def _restitution(zeta: float) -> float:
+    """Rebound over approach speed of a contact that only pushes, damping ratio ``zeta``."""
+    s = math.sqrt(1.0 - zeta * zeta)
+    phase = _push_end(zeta)
+    return math.exp(-zeta * phase / s) * (zeta / s * math.sin(phase) - math.cos(phase))
+
+
+def impact_solref(timestep_s: float = P.TIMESTEP_S) -> tuple[float, float]:
+    """Direct-form solref (-k, -b) of the weight's strikes, per unit effective mass.
+
+    The target strike is a spring-damper (k = omega^2, b = 2 zeta omega) that
+    only pushes, as a contact does: it lets go where its push falls to zero,
+    before the penetration does. zeta is the damping ratio at which that
+    release speed over the approach speed is ``params.WEIGHT_IMPACT_RESTITUTION``
+    (bisection: it falls monotonically from 1 at zeta = 0), omega the natural
+    frequency at which the push lasts ``params.WEIGHT_IMPACT_DURATION_S``.
+    MuJoCo's discrete step treats a constraint row implicitly (backward Euler),
+    which would damp a strike of a few steps numerically; so the solref is
+    the one whose backward-Euler step of ``timestep_s`` [s] reproduces the
+    target's exact motion over that step: eigenvalue (1 - exp(-mu h)) / h for
+    the target's eigenvalue mu. ``tests/test_impacts.py`` measures the result.
+    """
+    lo, hi = 0.0, 0.99
+    if not _restitution(hi) < P.WEIGHT_IMPACT_RESTITUTION < 1.0:
+        raise ValueError(f"restitution {P.WEIGHT_IMPACT_RESTITUTION} outside "
+                         f"({_restitution(hi):.3f}, 1) of a pushing spring-damper")
+    while hi - lo > 1e-13:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if _restitution(mid) > P.WEIGHT_IMPACT_RESTITUTION else (lo, mid)
+    zeta = (lo + hi) / 2
+    damped = _push_end(zeta) / P.WEIGHT_IMPACT_DURATION_S  # omega_d [rad/s]
+    mu = complex(-zeta * damped / math.sqrt(1.0 - zeta * zeta), damped)
+    stepped = (1.0 - cmath.exp(-mu * timestep_s)) / timestep_s
+    return -abs(stepped) ** 2, 2.0 * stepped.real
+
+
 def build_xml() -> str:
     """The complete MJCF text of the rig."""
     contact, bilateral = calibrated_solrefs()
-    without_keys = callback.compile_xml(mjcf_text.rig_xml(contact, bilateral, ""))
-    return mjcf_text.rig_xml(contact, bilateral, _keyframes_xml(without_keys))
+    impact = impact_solref()
+    without_keys = callback.compile_xml(mjcf_text.rig_xml(contact, bilateral, impact, ""))
+    return mjcf_text.rig_xml(contact, bilateral, impact, _keyframes_xml(without_keys))
 
 
 def build() -> dict[Path, str]:

@@ -1,8 +1,8 @@
 """The MJCF text of the rig and of its scene, from :mod:`crane_mj.rig.params`.
 
 Units: SI (m, kg, s, N). Entry points: :func:`rig_xml` (the rig, given its
-calibrated solrefs and keyframes, which :mod:`crane_mj.rig.generator` computes)
-and :func:`scene_xml`. The model itself is described in ``docs/model.md``.
+solrefs and keyframes, which :mod:`crane_mj.rig.generator` computes) and
+:func:`scene_xml`. The model itself is described in ``docs/model.md``.
 """
 
 from __future__ import annotations
@@ -10,12 +10,34 @@ from __future__ import annotations
 from crane_mj.rig import cordlaw, identify, variants
 from crane_mj.rig import params as P
 
-CORD_OFFSET_Y_M = 0.035
-"""The cord and the weight hang beside the bar, offset across the rig's plane [m]."""
+CORD_OFFSET_Y_M = 0.045
+"""The cord and the weight hang beside the bar, offset across the rig's plane [m]:
+the weight clears the bar and the wheel, so it can meet only the hanger above it
+and the foundation below. No cord length depends on it."""
+WEIGHT_RADIUS_M = 0.025
+"""Radius of the weight's cylinder [m]."""
+WEIGHT_HALF_HEIGHT_M = 0.04
+"""Half height of the weight's cylinder [m]."""
+HANGER_HALF_SIZE_M = (0.035, 0.028, 0.0075)
+"""Half sizes (x, y, z) of the trolley's hanger, the bracket the cord hangs from,
+centred on the cord, its underside at the cord's top end [m]: it spans the
+weight's top face, and reaches up to the trolley's frame."""
+FRAME_Z_M, FRAME_HALF_SIZE_M = 0.035, (0.08, 0.05, 0.02)
+"""Centre height above the wheel's centre and half sizes of the trolley's frame [m]."""
 ROPE_OFFSET_X_M = 0.06
 """Guide ropes stand this far either side of midspan [m]."""
-FLOOR_Z_M = -0.85
-"""Floor level [m]."""
+ROPE_OFFSET_Y_M = -0.035
+"""The guide ropes stand on the other side of the bar from the cord [m]."""
+CROSSBAR_RADIUS_M = 0.004
+"""Radius of the crossbar joining the guide ropes' tops [m]."""
+FOUNDATION_HALF_SIZE_M = (0.08, 0.05, 0.005)
+"""Half sizes of the foundation plate lying on the floor under the weight [m]."""
+IMPACT_IMPEDANCE = 0.95
+"""Constant solimp impedance d of the weight's strikes (and the trolley's stop):
+high, so that the strike's spring-damper acts almost undiluted by MuJoCo's
+constraint softness."""
+DISTANCE_CUTOFF_M = 1.0
+"""The distance sensors' range [m]: every gap they read stays under it."""
 DAMPER_LEVER_M = 1.0
 """Length of the bridge-to-ground damper tendon [m]: long, so that the midspan's
 few mm of horizontal travel tilts it by under 0.5 degree (its action stays vertical)."""
@@ -46,8 +68,11 @@ def vec(*xs: float) -> str:
 
 
 def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, float],
-            keyframes: str) -> str:
-    """The rig's MJCF text with these contact and bilateral solrefs and keyframes."""
+            impact_solref: tuple[float, float], keyframes: str) -> str:
+    """The rig's MJCF text with these solrefs and keyframes.
+
+    The solrefs: the trolley contact's, the bilateral contact's, the weight's strikes'.
+    """
     ident = identify.identified()
     n = P.SEGMENTS
     seg = P.SPAN_M / n
@@ -59,8 +84,21 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     top = half_h + r  # trolley origin (wheel centre) in the unloaded configuration
     cord_top_z = 0.0
     weight_top_z = top + cord_top_z - P.CORD_REST_LENGTH_M
-    weight_half = 0.04
+    weight_half = WEIGHT_HALF_HEIGHT_M
     ys = CORD_OFFSET_Y_M
+    frame_top = top + FRAME_Z_M + FRAME_HALF_SIZE_M[2]  # the trolley frame's top, unloaded
+    crossbar_z = P.GUIDE_ROPE_TOP_Z_M - CROSSBAR_RADIUS_M  # the crossbar's centre
+    # trolley_z's travel: up to the frame's top meeting the crossbar's underside;
+    # down to the wheel at the floor, never reached (the bridge holds it)
+    trolley_range = vec(P.FLOOR_Z_M - top, crossbar_z - CROSSBAR_RADIUS_M - frame_top)
+    impact = f'solref="{vec(*impact_solref)}"'
+    impact_imp = vec(IMPACT_IMPEDANCE, IMPACT_IMPEDANCE, 0.001, 0.5, 2)
+    frame = f'pos="{vec(0, 0, FRAME_Z_M)}" size="{vec(*FRAME_HALF_SIZE_M)}"'
+    hanger = (f'pos="{vec(0, ys, HANGER_HALF_SIZE_M[2])}" size="{vec(*HANGER_HALF_SIZE_M)}"')
+    weight_size = vec(WEIGHT_RADIUS_M, weight_half)
+    impact_site = vec(WEIGHT_RADIUS_M + 0.002, WEIGHT_RADIUS_M + 0.002, weight_half + 0.002)
+    foundation = (f'pos="{vec(P.SPAN_M / 2, ys, P.FLOOR_Z_M + FOUNDATION_HALF_SIZE_M[2])}" '
+                  f'size="{vec(*FOUNDATION_HALF_SIZE_M)}"')
 
     gauge_lines = []
     for g, x_gauge in ((1, P.SPAN_M / 4), (2, 3 * P.SPAN_M / 4)):
@@ -103,12 +141,18 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
 
     # biasprm of the cord actuator: the cord law, with slack (see crane_mj.rig.cordlaw)
     bias = vec(*cordlaw.CordLaw.from_params().biasprm(cordlaw.Mode.LAW_SLACK))
+    rope_xs = (P.SPAN_M / 2 - ROPE_OFFSET_X_M, P.SPAN_M / 2 + ROPE_OFFSET_X_M)
+    ry = ROPE_OFFSET_Y_M
     ropes = "\n".join(
         f'    <geom name="guide_rope_{j}_visual" class="visual" type="cylinder" size="0.0015"\n'
-        f'          fromto="{vec(x, ys, FLOOR_Z_M)} {vec(x, ys, 0.45)}" material="rope"/>'
-        for j, x in enumerate((P.SPAN_M / 2 - ROPE_OFFSET_X_M, P.SPAN_M / 2 + ROPE_OFFSET_X_M))
-    )
-    pin_half = (-FLOOR_Z_M - half_h) / 2  # the supports' half heights, floor to bar
+        f'          fromto="{vec(x, ry, P.FLOOR_Z_M)} {vec(x, ry, P.GUIDE_ROPE_TOP_Z_M)}"'
+        ' material="rope"/>'
+        for j, x in enumerate(rope_xs)
+    ) + (f'\n    <geom name="guide_crossbar_visual" class="visual" type="cylinder"'
+         f' size="{_f(CROSSBAR_RADIUS_M)}"\n'
+         f'          fromto="{vec(rope_xs[0], ry, crossbar_z)} {vec(rope_xs[1], ry, crossbar_z)}"'
+         ' material="dark_steel"/>')
+    pin_half = (-P.FLOOR_Z_M - half_h) / 2  # the supports' half heights, floor to bar
     roller_half = pin_half - 0.01
     bilateral_variants = " and ".join(v for v in variants.VARIANTS
                                       if not variants.get(v).one_sided_contact)
@@ -163,8 +207,8 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     <material name="invisible" rgba="0 0 0 0"/>
   </asset>
   <default>
-    <!-- no geom collides by contype/conaffinity: the one contact is the explicit
-         pair trolley_contact; no mass from density: each mass is given -->
+    <!-- no geom collides by contype/conaffinity: the contacts are the explicit
+         pairs; no mass from density: each mass is given -->
     <geom contype="0" conaffinity="0" density="0"/>
     <default class="visual">
       <geom group="2" contype="0" conaffinity="0"/>
@@ -188,9 +232,15 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     <geom name="pin_support_visual" class="visual" type="box" pos="{vec(0, 0, -half_h - pin_half)}"
           size="{vec(0.02, 0.03, pin_half)}" material="dark_steel"/>
     <geom name="roller_support_visual" class="visual" type="box"
-          pos="{vec(P.SPAN_M, 0, FLOOR_Z_M + roller_half)}" size="{vec(0.02, 0.03, roller_half)}"
+          pos="{vec(P.SPAN_M, 0, P.FLOOR_Z_M + roller_half)}" size="{vec(0.02, 0.03, roller_half)}"
           material="dark_steel"/>
 {ropes}
+    <!-- the foundation plate on the floor, under the weight: the hook's thread is
+         tied to it, and the weight strikes it if it falls that far -->
+    <geom name="foundation_collision" class="collision" type="box"
+          {foundation}/>
+    <geom name="foundation_visual" class="visual" type="box"
+          {foundation} material="dark_steel"/>
     <!-- the ground end of the damper_ground tendon, {_f(DAMPER_LEVER_M)} m below midspan -->
     <site name="ground_anchor_site" pos="{vec(P.SPAN_M / 2, 0, -DAMPER_LEVER_M)}" size="0.003"/>
 {chain}
@@ -202,17 +252,31 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
             material="dark_steel"/>
     </body>
     <body name="trolley" pos="{vec(P.SPAN_M / 2, 0, top)}">
-      <joint name="trolley_z" type="slide" axis="0 0 1"/>
+      <!-- its range stops the frame's top at the guide ropes' crossbar (a limit
+           adds a constraint row only when reached), struck like the weight's
+           strikes below; the bridge bounds it from below -->
+      <joint name="trolley_z" type="slide" axis="0 0 1" range="{trolley_range}"
+             solreflimit="{vec(*impact_solref)}" solimplimit="{impact_imp}"/>
       <!-- slide joints only: the rotational inertia is never used -->
       <inertial pos="0 0 0.02" mass="{_f(P.TROLLEY_MASS_KG)}" diaginertia="0.002 0.002 0.002"/>
       <geom name="wheel_collision" class="collision" type="sphere" size="{_f(r)}"/>
       <geom name="wheel_visual" class="visual" type="sphere" size="{_f(r)}" material="rubber"/>
-      <geom name="trolley_frame_visual" class="visual" type="box" pos="0 0 0.035"
-            size="0.08 0.05 0.02" material="trolley_paint"/>
-      <site name="trolley_acc_site" pos="0 0 0.035" size="0.006"/>
-      <!-- the touch sensor sums the normal force of the contacts inside this
-           sphere: the wheel's, a little larger than the wheel -->
-      <site name="wheel_touch_site" pos="0 0 0" size="{_f(1.3 * r)}"/>
+      <!-- the frame, massless: the weight strikes it when it swings past the hanger -->
+      <geom name="trolley_frame_collision" class="collision" type="box" {frame}/>
+      <geom name="trolley_frame_visual" class="visual" type="box" {frame}
+            material="trolley_paint"/>
+      <!-- the hanger, the bracket under the frame the cord hangs from: massless,
+           its underside at the cord's top end, so the weight's top strikes it
+           when the cord's length reaches zero -->
+      <geom name="hanger_collision" class="collision" type="box"
+            {hanger}/>
+      <geom name="hanger_visual" class="visual" type="box"
+            {hanger} material="dark_steel"/>
+      <site name="trolley_acc_site" pos="{vec(0, 0, FRAME_Z_M)}" size="0.006"/>
+      <!-- the touch sensor sums the normal force of the trolley's contacts inside
+           this sphere: the wheel's (a little larger than the wheel), not the
+           hanger's, which lie beyond it -->
+      <site name="wheel_touch_site" pos="0 0 0" size="{_f(1.1 * r)}"/>
       <site name="cord_top_site" pos="{vec(0, ys, cord_top_z)}" size="0.003"/>
       <!-- the top end of the trolley_bridge tendon, {_f(CONTACT_LEVER_M)} m above the wheel -->
       <site name="lever_top_site" pos="{vec(0, 0, CONTACT_LEVER_M)}" size="0.003"/>
@@ -221,9 +285,12 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
       <joint name="weight_x" type="slide" axis="1 0 0"/>
       <joint name="weight_z" type="slide" axis="0 0 1"/>
       <inertial pos="0 0 0" mass="{_f(P.WEIGHT_MASS_KG)}" diaginertia="0.003 0.003 0.003"/>
-      <geom name="weight_visual" class="visual" type="cylinder" size="{vec(0.035, weight_half)}"
+      <geom name="weight_collision" class="collision" type="cylinder" size="{weight_size}"/>
+      <geom name="weight_visual" class="visual" type="cylinder" size="{weight_size}"
             material="weight_paint"/>
       <site name="weight_acc_site" pos="0 0 0" size="0.006"/>
+      <!-- the weight_impact touch sensor's volume: the cylinder with 2 mm to spare -->
+      <site name="weight_impact_site" type="box" size="{impact_site}"/>
       <site name="cord_bottom_site" pos="{vec(0, 0, weight_half)}" size="0.003"/>
     </body>
   </worldbody>
@@ -240,6 +307,22 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     <pair name="trolley_contact" geom1="wheel_collision" geom2="seg_{mid}_collision" condim="1"
           solref="{vec(*contact_solref)}"
           solimp="{vec(CONTACT_IMPEDANCE, CONTACT_IMPEDANCE, 0.001, 0.5, 2)}"/>
+    <!-- the weight's strikes, on the hanger (the cord at zero length), on the
+         trolley's frame (the weight swung past the hanger) and on the foundation:
+         frictionless (condim 1), as the paper's model has no friction.
+         solref in the direct form (-k, -b) per unit effective mass: a spring-damper,
+         k = omega^2 and b = 2 zeta omega, that only pushes, with zeta and omega
+         such that its rebound over approach speed is the restitution
+         {_f(P.WEIGHT_IMPACT_RESTITUTION)} and its push lasts {_f(P.WEIGHT_IMPACT_DURATION_S)} s
+         (generator.impact_solref). solimp: a constant impedance d = {_f(IMPACT_IMPEDANCE)},
+         at which MuJoCo applies that k and b (it divides a direct solref by d).
+         A contact forms only on touching: none while the weight hangs free -->
+    <pair name="weight_hanger" geom1="weight_collision" geom2="hanger_collision" condim="1"
+          {impact} solimp="{impact_imp}"/>
+    <pair name="weight_trolley_frame" geom1="weight_collision" geom2="trolley_frame_collision"
+          condim="1" {impact} solimp="{impact_imp}"/>
+    <pair name="weight_foundation" geom1="weight_collision" geom2="foundation_collision"
+          condim="1" {impact} solimp="{impact_imp}"/>
   </contact>
   <equality>
     <!-- supports' solref: time constant {_f(SUPPORT_SOLREF[0])} s, critically damped:
@@ -250,10 +333,10 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
          weight_z there when it holds the rig, and releases it by deactivating it -->
     <joint name="hook" joint1="weight_z" polycoef="0 0 0 0 0" solref="{vec(*SUPPORT_SOLREF)}"/>
     <!-- the bilateral contact, inactive in the file: crane_mj activates it (and
-         disables contacts) for the {bilateral_variants} variants, whose trolley
-         cannot lift off. It holds trolley_bridge at its touching length with the
-         stiffness C2: solref direct, calibrated as the contact's; solimp as the
-         contact's -->
+         turns the trolley_contact pair off) for the {bilateral_variants}
+         variants, whose trolley cannot lift off. It holds trolley_bridge at its
+         touching length with the stiffness C2: solref direct, calibrated as the
+         contact's; solimp as the contact's -->
     <tendon name="bilateral_contact" tendon1="trolley_bridge" polycoef="0 0 0 0 0"
             active="false" solref="{vec(*bilateral_solref)}"
             solimp="{vec(CONTACT_IMPEDANCE, CONTACT_IMPEDANCE, 0.001, 0.5, 2)}"/>
@@ -296,6 +379,21 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     <accelerometer name="weight_acc" site="weight_acc_site"/>
     <!-- the wheel's normal force [N]: 0 while the trolley is off the bridge -->
     <touch name="contact_force" site="wheel_touch_site"/>
+    <!-- the normal force of the weight's strikes [N], top or bottom -->
+    <touch name="weight_impact" site="weight_impact_site"/>
+    <!-- signed gaps [m], negative: the depth of an interpenetration, from the
+         collision geoms (a distance sensor on a body reads all its geoms: on the
+         trolley, the visual twins have their collision geoms' shapes, so none
+         reads a false penetration) -->
+    <distance name="gap_weight_trolley" geom1="weight_collision" body2="trolley"
+              cutoff="{_f(DISTANCE_CUTOFF_M)}"/>
+    <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"
+              cutoff="{_f(DISTANCE_CUTOFF_M)}"/>
+    <!-- the weight hangs clear of the bar: this gap stays wide -->
+    <distance name="gap_weight_bridge" geom1="weight_collision" geom2="seg_{mid}_collision"
+              cutoff="{_f(DISTANCE_CUTOFF_M)}"/>
+    <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_{mid}_collision"
+              cutoff="{_f(DISTANCE_CUTOFF_M)}"/>
     <framepos name="midspan_pos" objtype="site" objname="midspan_site"/>
     <jointpos name="trolley_z_pos" joint="trolley_z"/>
     <jointpos name="weight_z_pos" joint="weight_z"/>
@@ -313,7 +411,7 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
 
 def scene_xml(rig_file: str) -> str:
     """The scene's MJCF text: ``rig_file`` included, a floor, a light, the viewer's settings."""
-    centre = vec(P.SPAN_M / 2, 0, FLOOR_Z_M / 4)
+    centre = vec(P.SPAN_M / 2, 0, P.FLOOR_Z_M / 4)
     return f"""<!-- Generated by crane_mj/rig/generator.py: do not edit.
      Regenerate with: python -m crane_mj.rig.generator
 
@@ -347,11 +445,12 @@ def scene_xml(rig_file: str) -> str:
 
   <worldbody>
     <light name="front" pos="{vec(P.SPAN_M / 2, -2, 2)}" dir="0 1 -1"/>
-    <!-- scenery: the rig stands on its supports, nothing touches the floor -->
-    <geom name="floor" type="plane" pos="{vec(P.SPAN_M / 2, 0, FLOOR_Z_M)}" size="0 0 0.05"
+    <!-- scenery: the rig stands on its supports; what the weight can strike is
+         the rig's foundation plate, this floor touches nothing -->
+    <geom name="floor" type="plane" pos="{vec(P.SPAN_M / 2, 0, P.FLOOR_Z_M)}" size="0 0 0.05"
           material="groundplane" contype="0" conaffinity="0"/>
     <!-- the side view, across the rig's plane -->
-    <camera name="side" pos="{vec(P.SPAN_M / 2, -1.9, FLOOR_Z_M / 4)}" xyaxes="1 0 0 0 0 1"/>
+    <camera name="side" pos="{vec(P.SPAN_M / 2, -1.9, P.FLOOR_Z_M / 4)}" xyaxes="1 0 0 0 0 1"/>
   </worldbody>
 </mujoco>
 """

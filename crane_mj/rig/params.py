@@ -88,7 +88,30 @@ Butterworth, :func:`crane_mj.paper.criteria.accelerometer`) [Hz]. Chosen: a typi
 bandwidth of a rig accelerometer and its conditioning; identical for every
 variant and solver."""
 CORD_REST_LENGTH_M = 0.30
-"""Natural (unstretched) length of the suspension cord [m]; geometry only."""
+"""Natural (unstretched) length of the suspension cord [m]: how far the weight
+rises from the unloaded cord before its top strikes the trolley's hanger. The
+paper gives the cord's elongations, not its length; a rubber cord whose force
+plateaus at 68-71 N between 82 and 142 mm of elongation works at roughly
+30-50 % strain, which makes 0.3 m plausible. Its effect on the strong shakes is
+measured by benchmarks/cord_rest_length.py."""
+FLOOR_Z_M = -0.85
+"""Height of the floor, where the foundation plate the hook's thread is tied to
+lies, below the bridge's unloaded axis [m]: the lowest the weight can fall."""
+GUIDE_ROPE_TOP_Z_M = 0.45
+"""Height of the guide ropes' top and their crossbar above the bridge's
+unloaded axis [m]: the crossbar stops the trolley's frame from above."""
+WEIGHT_IMPACT_RESTITUTION = 0.5
+"""Coefficient of restitution of the weight's strikes on the trolley's hanger
+and on the foundation: steel parts striking through bolted brackets rebound
+with 0.3-0.8; the middle of that range. tests/test_impacts.py measures it in
+the model; the benchmarks of the strong shakes measure its effect."""
+WEIGHT_IMPACT_DURATION_S = 2.0e-3
+"""Duration of one of the weight's strikes [s]: steel through bolted brackets
+meets for a few ms; 2 ms spans 10 steps of :data:`TIMESTEP_S`, enough to
+resolve the contact's half period. tests/test_impacts.py measures both."""
+GUARD_PENETRATION_M = 0.005
+"""The deepest allowed interpenetration of any two bodies [m]: far above the
+soft contacts' millimetre penetrations, far below a pass-through."""
 WHEEL_RADIUS_M = 0.015
 """Radius of the trolley's contact wheel (a sphere geom) [m]; geometry only."""
 

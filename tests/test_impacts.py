@@ -1,0 +1,122 @@
+"""The weight's strikes, measured: restitution and duration against the parameters.
+
+The rig with no gravity, no cord force, no dampers and the trolley free of the
+bridge: a part is sent at 1 m/s into what it strikes (the weight into the hanger,
+the trolley's frame and the foundation; the trolley into the guide ropes'
+crossbar), from gaps that start the strike at eight points within a step. The
+restitution is the rebound over the approach speed, relative to the part struck;
+the duration, the steps during which the strike pushes.
+
+Tolerances: the strike begins anywhere within a step and lets go at the step
+where its push turns negative, so a single strike's restitution varies by about
+7 % and its duration by a step (10 %) around the parameters; MuJoCo's soft
+constraint (impedance 0.95, an approximate effective mass) adds about 1 %. The
+mean over the eight starts is within 4 % and half a step.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from crane_mj.rig import compiled
+from crane_mj.rig import params as P
+
+SPEED_M_S = 1.0
+PHASES = np.arange(8) / 8
+STEPS_BEFORE = 5  # whole steps of free flight before the strike
+
+
+def free_rig() -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """The rig with only its strikes acting: no gravity, cord force, dampers, hook or wheel."""
+    model = compiled.load_model()
+    model.opt.gravity[:] = 0.0
+    model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_NONE
+    model.tendon_damping[:] = 0.0
+    model.pair_margin[model.pair("trolley_contact").id] = compiled.PAIR_OFF_MARGIN_M
+    data = mujoco.MjData(model)
+    data.eq_active[model.equality("hook").id] = 0
+    return model, data
+
+
+def strike(target: str, phase: float) -> tuple[float, float, float]:
+    """(restitution, duration [s], wheel's touch force [N] seen) of one strike on ``target``."""
+    model, data = free_rig()
+    h = model.opt.timestep
+    gap = SPEED_M_S * h * (STEPS_BEFORE + phase)
+    weight = model.joint("weight_z")
+    trolley = model.joint("trolley_z")
+    mujoco.mj_forward(model, data)
+    mover, sign = weight, 1.0
+    if target == "hanger":  # the weight's top at the cord's top end: cord length zero
+        data.qpos[weight.qposadr[0]] = P.CORD_REST_LENGTH_M - gap
+    elif target == "frame":  # beside the hanger, under the frame's underside
+        data.qpos[model.joint("weight_x").qposadr[0]] = 0.08
+        frame = model.geom("trolley_frame_collision")
+        underside = frame.pos[2] - frame.size[2]
+        data.qpos[weight.qposadr[0]] = P.CORD_REST_LENGTH_M + underside - gap
+    elif target == "foundation":
+        data.qpos[weight.qposadr[0]] = gap - data.sensor("gap_weight_foundation").data[0]
+        sign = -1.0
+    else:  # the trolley's frame up into the crossbar
+        mover = trolley
+        data.qpos[trolley.qposadr[0]] = model.jnt_range[trolley.id][1] - gap
+    data.qvel[mover.dofadr[0]] = sign * SPEED_M_S
+
+    def relative() -> float:
+        v = data.qvel[mover.dofadr[0]]
+        return v - data.qvel[trolley.dofadr[0]] if mover is weight and target != "foundation" else v
+
+    pushing, wheel = 0, 0.0
+    for _ in range(STEPS_BEFORE + 40):
+        mujoco.mj_step(model, data)
+        if target == "crossbar":
+            rows = data.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT
+            pushing += bool(np.any(data.efc_force[rows] > 0))
+        else:
+            pushing += data.sensor("weight_impact").data[0] > 0
+        wheel = max(wheel, data.sensor("contact_force").data[0])
+    return -relative() / (sign * SPEED_M_S), pushing * h, wheel
+
+
+@pytest.mark.parametrize("target", ["hanger", "frame", "foundation", "crossbar"])
+def test_restitution_and_duration(target: str) -> None:
+    measured = np.array([strike(target, phase) for phase in PHASES])
+    e, duration, wheel = measured.T
+    print(f"{target}: restitution {e.mean():.3f} ({e.min():.3f}-{e.max():.3f}), "
+          f"duration {duration.mean() * 1e3:.2f} ms ({duration.min() * 1e3:.1f}-"
+          f"{duration.max() * 1e3:.1f})")
+    assert e.mean() == pytest.approx(P.WEIGHT_IMPACT_RESTITUTION, rel=0.04)
+    np.testing.assert_allclose(e, P.WEIGHT_IMPACT_RESTITUTION, rtol=0.1)
+    step = P.TIMESTEP_S
+    assert abs(duration.mean() - P.WEIGHT_IMPACT_DURATION_S) <= step / 2
+    assert np.all(np.abs(duration - P.WEIGHT_IMPACT_DURATION_S) <= step * 1.01)
+    assert np.all(wheel == 0.0)  # the wheel's touch sensor never counts a strike
+
+
+def test_bilateral_variants_keep_the_strikes() -> None:
+    """A bilateral variant switches off the trolley's contact pair only."""
+    for name, margin in (("linear", compiled.PAIR_OFF_MARGIN_M), ("nonlinear", 0.0)):
+        rig = compiled.make_rig(variant=name)
+        model = rig.model
+        assert not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+        assert model.pair_margin[model.pair("trolley_contact").id] == margin
+        for pair in ("weight_hanger", "weight_trolley_frame", "weight_foundation"):
+            assert model.pair_margin[model.pair(pair).id] == 0.0
+
+
+def test_gaps_at_rest() -> None:
+    """Held: the gaps are the geometry's, none negative but the wheel's few micrometres."""
+    rig = compiled.make_rig()
+    gap = {n: float(rig.data.sensor(n).data[0]) for n in
+           ("gap_weight_trolley", "gap_weight_foundation", "gap_weight_bridge", "gap_wheel_bridge")}
+    print(gap)
+    # the weight's top 300 + 142.3 mm of cord below the hanger; the wheel's bottom,
+    # 15 mm lower and 20 mm across, is the trolley's nearest point
+    rise = P.CORD_REST_LENGTH_M + P.HELD_CORD_ELONGATION_LAW_M - P.WHEEL_RADIUS_M
+    assert gap["gap_weight_trolley"] == pytest.approx(np.hypot(rise, 0.02), abs=2e-4)
+    assert gap["gap_weight_bridge"] > 0.3
+    assert 0.2 < gap["gap_weight_foundation"] < 0.3
+    assert -1e-5 < gap["gap_wheel_bridge"] < 0.0
+    assert rig.data.sensor("weight_impact").data[0] == 0.0
