@@ -80,8 +80,8 @@
           fromto="0.7 -0.035 -0.85 0.7 -0.035 0.45" material="rope"/>
     <geom name="guide_rope_1_visual" class="visual" type="cylinder" size="0.0015"
           fromto="0.82 -0.035 -0.85 0.82 -0.035 0.45" material="rope"/>
-    <geom name="guide_crossbar_visual" class="visual" type="cylinder" size="0.004"
-          fromto="0.7 -0.035 0.446 0.82 -0.035 0.446" material="dark_steel"/>
+    <geom name="guide_crossbar_visual" class="visual" type="box" pos="0.76 -0.035 0.446"
+          size="0.07 0.004 0.004" material="dark_steel"/>
     <!-- the foundation plate on the floor, under the weight: the hook's thread is
          tied to it, and the weight strikes it if it falls that far -->
     <geom name="foundation_collision" class="collision" type="box"
@@ -208,7 +208,7 @@
     <body name="trolley" pos="0.76 0 0.021">
       <!-- its range stops the frame's top at the guide ropes' crossbar (a limit
            adds a constraint row only when reached), struck like the weight's
-           strikes below; the bridge bounds it from below -->
+           strikes; the bridge bounds it from below -->
       <joint name="trolley_z" type="slide" axis="0 0 1" range="-0.871 0.366"
              solreflimit="-1964960.43579 -350.499687828" solimplimit="0.95 0.95 0.001 0.5 2"/>
       <!-- slide joints only: the rotational inertia is never used -->
@@ -269,7 +269,7 @@
          such that its rebound over approach speed is the restitution
          0.5 and its push lasts 0.002 s
          (generator.impact_solref). solimp: a constant impedance d = 0.95,
-         at which MuJoCo applies that k and b (it divides a direct solref by d).
+         at which MuJoCo applies a direct solref's k and b as written.
          A contact forms only on touching: none while the weight hangs free -->
     <pair name="weight_hanger" geom1="weight_collision" geom2="hanger_collision" condim="1"
           solref="-1964960.43579 -350.499687828" solimp="0.95 0.95 0.001 0.5 2"/>
@@ -333,6 +333,18 @@
     <accelerometer name="weight_acc" site="weight_acc_site"/>
     <!-- the wheel's normal force [N]: 0 while the trolley is off the bridge -->
     <touch name="contact_force" site="wheel_touch_site"/>
+    <framepos name="midspan_pos" objtype="site" objname="midspan_site"/>
+    <jointpos name="trolley_z_pos" joint="trolley_z"/>
+    <jointpos name="weight_z_pos" joint="weight_z"/>
+    <jointpos name="weight_x_pos" joint="weight_x"/>
+    <tendonpos name="cord_length" tendon="cord"/>
+    <tendonpos name="trolley_bridge_length" tendon="trolley_bridge"/>
+    <!-- the strain gauges at a quarter span from either end: the hinge rotations
+         either side of each, interpolated by gaugeN_weight -->
+    <jointpos name="gauge1_left" joint="bend_5"/>
+    <jointpos name="gauge1_right" joint="bend_6"/>
+    <jointpos name="gauge2_left" joint="bend_15"/>
+    <jointpos name="gauge2_right" joint="bend_16"/>
     <!-- the normal force of the weight's strikes [N], top or bottom -->
     <touch name="weight_impact" site="weight_impact_site"/>
     <!-- signed gaps [m], negative: the depth of an interpenetration, from the
@@ -348,18 +360,6 @@
               cutoff="1"/>
     <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_10_collision"
               cutoff="1"/>
-    <framepos name="midspan_pos" objtype="site" objname="midspan_site"/>
-    <jointpos name="trolley_z_pos" joint="trolley_z"/>
-    <jointpos name="weight_z_pos" joint="weight_z"/>
-    <jointpos name="weight_x_pos" joint="weight_x"/>
-    <tendonpos name="cord_length" tendon="cord"/>
-    <tendonpos name="trolley_bridge_length" tendon="trolley_bridge"/>
-    <!-- the strain gauges at a quarter span from either end: the hinge rotations
-         either side of each, interpolated by gaugeN_weight -->
-    <jointpos name="gauge1_left" joint="bend_5"/>
-    <jointpos name="gauge1_right" joint="bend_6"/>
-    <jointpos name="gauge2_left" joint="bend_15"/>
-    <jointpos name="gauge2_right" joint="bend_16"/>
   </sensor>
   <!-- qpos in the model's joint order; sets the states crane_mj starts from -->
   <keyframe>

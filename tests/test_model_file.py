@@ -58,3 +58,26 @@ def test_every_package_is_in_the_wheel() -> None:
     on_disk = {".".join(p.parent.relative_to(ROOT).parts)
                for p in (ROOT / "crane_mj").rglob("__init__.py")}
     assert on_disk | {"crane_mj.models"} == listed
+
+
+def test_the_rig_file_has_what_the_weight_can_strike() -> None:
+    """The rig alone: the strikes' pairs, sensors and the trolley's stop, by the names
+    the summaries and the guard read."""
+    with callback.suspended():
+        rig = mujoco.MjModel.from_xml_path(str(generator.RIG_PATH))
+    pairs = {rig.pair(i).name: {rig.geom(rig.pair_geom1[i]).name, rig.geom(rig.pair_geom2[i]).name}
+             for i in range(rig.npair)}
+    assert pairs == {
+        "trolley_contact": {"wheel_collision", "seg_10_collision"},
+        "weight_hanger": {"weight_collision", "hanger_collision"},
+        "weight_trolley_frame": {"weight_collision", "trolley_frame_collision"},
+        "weight_foundation": {"weight_collision", "foundation_collision"},
+    }
+    assert all(rig.pair_dim[i] == 1 for i in range(rig.npair))  # frictionless
+    sensors = {rig.sensor(i).name: int(rig.sensor_type[i]) for i in range(rig.nsensor)}
+    assert sensors["weight_impact"] == mujoco.mjtSensor.mjSENS_TOUCH
+    for gap in ("gap_weight_trolley", "gap_weight_foundation", "gap_weight_bridge",
+                "gap_wheel_bridge"):
+        assert sensors[gap] == mujoco.mjtSensor.mjSENS_GEOMDIST, gap
+    trolley = rig.joint("trolley_z")
+    assert trolley.limited[0] and trolley.range[1] > 0.3

@@ -21,7 +21,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from crane_mj.rig import callback, identify, mjcf_text, variants
+from crane_mj.rig import callback, identify, mjcf_bodies, mjcf_text, variants
 from crane_mj.rig import params as P
 
 MODELS_DIR = Path(str(resources.files("crane_mj.models")))
@@ -84,7 +84,7 @@ def _keyframes_xml(model: mujoco.MjModel) -> str:
     for name, qpos in frames.items():
         lines.append(textwrap.fill(notes[name], 86, initial_indent="    <!-- ",
                                    subsequent_indent="         ", break_on_hyphens=False) + " -->")
-        lines.append(f'    <key name="{name}" qpos="{mjcf_text.vec(*qpos)}"/>')
+        lines.append(f'    <key name="{name}" qpos="{mjcf_bodies.vec(*qpos)}"/>')
     lines.append("  </keyframe>")
     return "\n".join(lines)
 
