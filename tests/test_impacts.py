@@ -104,6 +104,10 @@ def test_bilateral_variants_keep_the_strikes() -> None:
         assert model.pair_margin[model.pair("trolley_contact").id] == margin
         for pair in ("weight_hanger", "weight_trolley_frame", "weight_foundation"):
             assert model.pair_margin[model.pair(pair).id] == 0.0
+        # held, the wheel pressed in by micrometres: a contact only if the pair is on
+        mujoco.mj_forward(model, rig.data)
+        assert rig.data.sensor("gap_wheel_bridge").data[0] < 0.0
+        assert rig.data.ncon == (1 if margin == 0.0 else 0)
 
 
 def test_gaps_at_rest() -> None:

@@ -147,9 +147,11 @@ class Rig:
 
 
 PAIR_OFF_MARGIN_M = -1.0e10
-"""The margin [m] that switches a contact pair off: MuJoCo keeps a pair's
-contact only where the geoms' distance is below its margin, and has no
-per-pair switch."""
+"""The margin [m] that switches the ``trolley_contact`` pair off. MuJoCo has no
+per-pair switch; its sphere-box collision keeps a contact only where the
+geoms' distance is below the pair's margin. (Not a general switch: MuJoCo's
+general convex collision, the weight's cylinder on a box, still reports a
+penetration under a negative margin.)"""
 
 
 def apply_variant(model: mujoco.MjModel, variant: variants.Variant) -> None:
