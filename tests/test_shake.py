@@ -240,7 +240,7 @@ def test_uplift_strong_not_weak(synthetic: GroundMotion, vertical_pga_g: float,
     assert (doc["max_uplift_mm"] > 0.1) is lifts
     assert (doc["uplift_total_s"] > 0.0) is lifts
     # a vertical input leaves the weight on its vertical, bounce or not (symmetry)
-    assert doc["weight_swing_deg"] < 1e-6
+    assert doc["max_taut_swing_deg"] < 1e-6
 
 
 def test_base_motion_scaling_and_components(synthetic: GroundMotion) -> None:

@@ -64,6 +64,8 @@ def run(args: argparse.Namespace) -> None:
     off = full.bounce > 0
     summary["bounce_s"] = float(off.sum() / step_rate)
     summary["first_liftoff_s"] = float(full.time[np.argmax(off)]) if off.any() else float("nan")
+    summary["min_weight_clearance_mm"] = float(np.min(full.gaps["gap_weight_trolley"])) * 1e3
+    summary["peak_weight_impact_n"] = float(np.max(full.weight_impact))
     summary["metrics"] = four
     recording.write_run(the_rig, run, rrd, spawn=args.spawn)
     if args.csv:
@@ -87,6 +89,8 @@ def _print_drop(summary: dict, rrd: Path) -> None:
           f"contact {peaks['contact_force_n']:.1f} N")
     print(f"  bounce: trolley off the bridge for {s['bounce_s']:.3f} s in all; first lift-off "
           f"at {s['first_liftoff_s']:.3f} s")
+    print(f"  weight: closest to the trolley's hanger {s['min_weight_clearance_mm']:.0f} mm, "
+          f"peak impact force {s['peak_weight_impact_n']:.0f} N")
     m = s["metrics"]
     print(f"  criteria: bridge first wave {m['bridge_displacement_amplitude_mm']:.1f} mm, "
           f"trolley acc {m['trolley_acceleration_amplitude_m_s2']:.2f} m/s2, weight acc "

@@ -92,7 +92,11 @@ def _print(d: dict[str, Any], args: argparse.Namespace) -> None:
           f"{d['peak_trolley_acc_m_s2']:.2f} m/s2, weight acc {d['peak_weight_acc_m_s2']:.2f} m/s2")
     print(f"  uplift {d['uplift_count']}x, {d['uplift_total_s']:.3f} s, max "
           f"{d['max_uplift_mm']:.2f} mm; cord slack {d['slack_count']}x, peak "
-          f"{d['peak_cord_tension_n']:.1f} N; swing {d['weight_swing_deg']:.2f} deg")
+          f"{d['peak_cord_tension_n']:.1f} N")
+    print(f"  weight: taut swing {d['max_taut_swing_deg']:.2f} deg, rise "
+          f"{d['max_weight_rise_mm']:.1f} mm, closest to the hanger "
+          f"{d['min_weight_clearance_mm']:.1f} mm, impacts {d['weight_impact_count']}x "
+          f"(peak {d['peak_weight_impact_n']:.0f} N)")
     if d.get("rsa_peak_bridge_mm") is not None:
         print(f"  response spectrum (CQC) {d['rsa_peak_bridge_mm']:.2f} mm vs time history "
               f"{d['peak_bridge_dynamic_mm']:.2f} mm")

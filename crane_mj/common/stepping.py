@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, fields, replace
 import mujoco
 import numpy as np
 
-from crane_mj.common.errors import CraneError, SimulationDivergedError
+from crane_mj.common.errors import CraneError, InterpenetrationError, SimulationDivergedError
 from crane_mj.rig import cordlaw
 from crane_mj.rig import params as P
 from crane_mj.rig.compiled import Rig
@@ -55,7 +55,10 @@ class Run:
     ``bridge``, ``trolley``, ``weight``: vertical displacements from the
     unloaded configuration, up positive [m]; ``cord_tension``,
     ``contact_force`` [N] (compression positive; the bilateral contact pulls
-    with a negative force). ``qpos``: the state at each sample, for drawing.
+    with a negative force); ``weight_impact``: the contact force on the weight
+    (hanger above, foundation below) [N]; ``gaps``: the distance sensors
+    ``gap_*`` (the gap between two bodies, negative when they interpenetrate)
+    [m]. ``qpos``: the state at each sample, for drawing.
     """
 
     variant: str
@@ -70,12 +73,13 @@ class Run:
     weight: np.ndarray
     cord_tension: np.ndarray
     contact_force: np.ndarray
+    weight_impact: np.ndarray
     qpos: np.ndarray
     weight_x: np.ndarray
     wall_time_s: float
     steps: int
     timestep_s: float
-    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    gaps: dict[str, np.ndarray] = field(default_factory=dict)
 
     def every(self, k: int) -> Run:
         """This run with every k-th sample (from the first) of each channel."""
@@ -85,7 +89,7 @@ class Run:
             for f in fields(self)
             if isinstance(getattr(self, f.name), np.ndarray) and getattr(self, f.name).shape[0] == n
         }
-        return replace(self, **sliced, extra={key: v[::k] for key, v in self.extra.items()})
+        return replace(self, **sliced, gaps={key: v[::k] for key, v in self.gaps.items()})
 
     def columns(self) -> dict[str, np.ndarray]:
         """The channels under their CSV names, in the CSV units."""
@@ -210,12 +214,15 @@ def run(
     duration_s: float,
     sample_rate_hz: float = P.SAMPLE_RATE_HZ,
     ground_m_s2: np.ndarray | None = None,
+    guard: bool = True,
 ) -> Run:
     """Advance ``rig`` from its current state for ``duration_s`` and record it.
 
     The first sample is the current state (t = 0). ``ground_m_s2``: the base's
     acceleration (x, y, z) at every step of the run [m/s^2] (see
     :func:`advance`; the shake tests), added to the accelerometer channels.
+    ``guard``: check the run with :func:`check` (off only to study a model
+    whose bodies are meant to pass through each other).
     """
     if not duration_s > 0:
         raise CraneError(f"duration must be positive, got {duration_s}")
@@ -226,8 +233,53 @@ def run(
     qpos, sensors = advance(model, data, n, every, ground_m_s2)
     wall = time.perf_counter() - start
     ground_z = np.zeros(n) if ground_m_s2 is None else ground_m_s2[::every, 2]
-    return _channels(rig, np.arange(n) / sample_rate_hz, sensors, qpos, wall,
-                     (n - 1) * every + 1, ground_z)
+    t = np.arange(n) / sample_rate_hz
+    if guard:
+        check(rig, t, sensors)
+    return _channels(rig, t, sensors, qpos, wall, (n - 1) * every + 1, ground_z)
+
+
+def gap_sensors(model: mujoco.MjModel) -> list[str]:
+    """Names of the model's distance sensors ``gap_*``: the pairs of bodies that can meet."""
+    names = (model.sensor(i).name for i in range(model.nsensor))
+    return [n for n in names if n.startswith("gap_")]
+
+
+def _sensor_bodies(model: mujoco.MjModel, name: str) -> tuple[str, str]:
+    """The two bodies a distance sensor measures between."""
+    s = model.sensor(name)
+
+    def body(objtype: int, objid: int) -> str:
+        if objtype == mujoco.mjtObj.mjOBJ_GEOM:
+            objid = int(model.geom_bodyid[objid])
+        return model.body(objid).name
+
+    return body(int(s.objtype[0]), int(s.objid[0])), body(int(s.reftype[0]), int(s.refid[0]))
+
+
+def check(rig: Rig, time_s: np.ndarray, sensors: np.ndarray) -> None:
+    """The guard after a run: finite sensors, and no two bodies interpenetrating too deep.
+
+    Raises SimulationDivergedError at the first non-finite sample, and
+    InterpenetrationError at the first sample where a ``gap_*`` sensor reads
+    below -params.GUARD_PENETRATION_M, naming the time and the two bodies.
+    """
+    model = rig.model
+    bad = np.flatnonzero(~np.isfinite(sensors).all(axis=1))
+    if bad.size:
+        raise SimulationDivergedError(
+            f"simulation diverged at t = {time_s[bad[0]]:.6f} s (non-finite sensor readings)"
+        )
+    for name in gap_sensors(model):
+        gap = _sensor(model, sensors, name)[:, 0]
+        deep = np.flatnonzero(gap < -P.GUARD_PENETRATION_M)
+        if deep.size:
+            i = int(deep[0])
+            first, second = _sensor_bodies(model, name)
+            raise InterpenetrationError(
+                f"t = {time_s[i]:.4f} s: {first} and {second} interpenetrate by "
+                f"{-gap[i] * 1e3:.1f} mm (allowed: {P.GUARD_PENETRATION_M * 1e3:g} mm)"
+            )
 
 
 def _sensor(model: mujoco.MjModel, sensors: np.ndarray, name: str) -> np.ndarray:
@@ -266,6 +318,8 @@ def _channels(
         weight=_sensor(model, sensors, "weight_z_pos")[:, 0].copy(),
         cord_tension=cordlaw.tension_in_model(model, _sensor(model, sensors, "cord_length")[:, 0]),
         contact_force=contact,
+        weight_impact=_sensor(model, sensors, "weight_impact")[:, 0].copy(),
+        gaps={name: _sensor(model, sensors, name)[:, 0].copy() for name in gap_sensors(model)},
         qpos=qpos,
         weight_x=_sensor(model, sensors, "weight_x_pos")[:, 0].copy(),
         wall_time_s=wall,

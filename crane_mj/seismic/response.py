@@ -36,7 +36,11 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "max_uplift_mm",
     "slack_count",
     "peak_cord_tension_n",
-    "weight_swing_deg",
+    "max_taut_swing_deg",
+    "max_weight_rise_mm",
+    "min_weight_clearance_mm",
+    "weight_impact_count",
+    "peak_weight_impact_n",
 )
 """The summary's principal JSON keys, in order (:func:`summary` adds a few more)."""
 
@@ -116,13 +120,35 @@ def _modal_keys(base: BaseMotion) -> dict[str, Any]:
     }
 
 
+def _weight_keys(rig: Rig, run: stepping.Run) -> dict[str, Any]:
+    """The weight's swing, rise and impacts.
+
+    The swing is the cord's angle only while the cord is taut (a slack cord's
+    ends say nothing of an angle); the rise is the weight's height relative to
+    the trolley above its position at t = 0 (the hanging equilibrium); the
+    clearance is the gap between the weight and the trolley's hanger; an
+    impact is a contact episode of the weight with the hanger or the foundation.
+    """
+    taut = run.cord_tension > 0.0
+    relative = run.weight - run.trolley
+    impacts = criteria.separations(run.time, run.weight_impact > 0.0)
+    return {
+        "max_taut_swing_deg": float(np.max(cord_angle_deg(rig, run)[taut])) if taut.any() else 0.0,
+        "max_weight_rise_mm": float(np.max(relative - relative[0])) * 1e3,
+        "min_weight_clearance_mm": float(np.min(run.gaps["gap_weight_trolley"])) * 1e3,
+        "weight_impact_count": len(impacts),
+        "peak_weight_impact_n": float(np.max(run.weight_impact)),
+    }
+
+
 def summary(rig: Rig, result: ShakeResult) -> dict[str, Any]:
     """The JSON summary of a shake: :data:`SUMMARY_KEYS` and a few more.
 
     Peaks over every step: bridge from the unloaded configuration and
     (``*_dynamic_mm``) from the hanging equilibrium, strain, accelerometers
     (50 Hz sensor model, and unfiltered), uplifts and cord slacks (counts,
-    durations, sizes), cord tension, swing; for the variant "linear" the
+    durations, sizes), cord tension, the weight's taut swing, rise, clearance
+    and impacts; for the variant "linear" the
     modal estimate (``rsa_*``). Definitions: ``docs/shake.md``.
     """
     run, base = result.run, result.base
@@ -149,7 +175,7 @@ def summary(rig: Rig, result: ShakeResult) -> dict[str, Any]:
         "max_uplift_mm": max(float(np.max(gap)), 0.0) * 1e3 if uplifts else 0.0,
         "slack_count": len(slacks),
         "peak_cord_tension_n": float(np.max(run.cord_tension)),
-        "weight_swing_deg": float(np.max(cord_angle_deg(rig, run))),
+        **_weight_keys(rig, run),
         "peak_bridge_dynamic_mm": float(np.max(np.abs(run.bridge - bridge0))) * 1e3,
         "peak_trolley_acc_unfiltered_m_s2": float(np.max(np.abs(run.trolley_acc))),
         "peak_weight_acc_unfiltered_m_s2": float(np.max(np.abs(run.weight_acc))),
