@@ -180,6 +180,12 @@ def impact_solref(timestep_s: float = P.TIMESTEP_S) -> tuple[float, float]:
     damped = _push_end(zeta) / P.WEIGHT_IMPACT_DURATION_S  # omega_d [rad/s]
     mu = complex(-zeta * damped / math.sqrt(1.0 - zeta * zeta), damped)
     stepped = (1.0 - cmath.exp(-mu * timestep_s)) / timestep_s
+    if stepped.real >= 0.0:  # the step's own dissipation exceeds what the restitution allows
+        raise ValueError(
+            f"a strike of {P.WEIGHT_IMPACT_DURATION_S * 1e3:g} ms with restitution "
+            f"{P.WEIGHT_IMPACT_RESTITUTION:g} cannot be represented at a {timestep_s * 1e3:g} ms "
+            "step (backward Euler dissipates more); lengthen the strike or shorten the step"
+        )
     return -abs(stepped) ** 2, 2.0 * stepped.real
 
 

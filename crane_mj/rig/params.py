@@ -93,7 +93,7 @@ rises from the unloaded cord before its top strikes the trolley's hanger. The
 paper gives the cord's elongations, not its length; a rubber cord whose force
 plateaus at 68-71 N between 82 and 142 mm of elongation works at roughly
 30-50 % strain, which makes 0.3 m plausible. Its effect on the strong shakes is
-measured by benchmarks/cord_rest_length.py."""
+measured by benchmarks/extremes_sensitivity.py."""
 FLOOR_Z_M = -0.85
 """Height of the floor, where the foundation plate the hook's thread is tied to
 lies, below the bridge's unloaded axis [m]: the lowest the weight can fall."""
@@ -104,7 +104,7 @@ WEIGHT_IMPACT_RESTITUTION = 0.5
 """Coefficient of restitution of the weight's strikes on the trolley's hanger
 and on the foundation: steel parts striking through bolted brackets rebound
 with 0.3-0.8; the middle of that range. tests/test_impacts.py measures it in
-the model; the benchmarks of the strong shakes measure its effect."""
+the model; benchmarks/extremes_sensitivity.py measures its effect."""
 WEIGHT_IMPACT_DURATION_S = 2.0e-3
 """Duration of one of the weight's strikes [s]: steel through bolted brackets
 meets for a few ms; 2 ms spans 10 steps of :data:`TIMESTEP_S`, enough to

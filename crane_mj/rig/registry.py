@@ -61,7 +61,7 @@ def registry() -> list[Parameter]:
         p("accelerometer_cutoff_Hz", P.ACCELEROMETER_CUTOFF_HZ, "Hz", "chosen",
           "accelerometer bandwidth, crane_mj.paper.criteria"),
         p("cord_rest_length_m", P.CORD_REST_LENGTH_M, "m", "chosen",
-          "sets the weight's free rise to the hanger; benchmarks/cord_rest_length.py"),
+          "sets the weight's free rise to the hanger; benchmarks/extremes_sensitivity.py"),
         p("floor_z_m", P.FLOOR_Z_M, "m", "chosen", "foundation plate: the weight's lowest fall"),
         p("guide_rope_top_z_m", P.GUIDE_ROPE_TOP_Z_M, "m", "chosen",
           "crossbar: bounds the trolley's upward travel"),
