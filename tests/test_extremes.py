@@ -89,3 +89,19 @@ def test_fema_records_at_4g_both_directions_run_to_the_end(record: str) -> None:
     assert doc["duration_s"] == pytest.approx(loaded.duration_s, abs=H)
     assert doc["min_weight_clearance_mm"] > -P.GUARD_PENETRATION_M * 1e3
     assert doc["weight_impact_count"] > 0
+
+
+def test_a_guard_violation_is_one_line_exit_2_and_no_output(
+    tmp_path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A 20 g sine drives the weight into the hanger deeper than the guard allows."""
+    from crane_mj import cli
+
+    out = {"json": tmp_path / "s.json", "plot": tmp_path / "s.png", "rrd": tmp_path / "s.rrd"}
+    argv = ["shake", "--sine", "2", "--pga", "20", "--duration", "1"]
+    argv += [a for k, p in out.items() for a in (f"--{k}", str(p))]
+    assert cli.main(argv) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].startswith("crane-mj: error: t = ") and "weight and trolley" in lines[0]
+    assert not any(p.exists() for p in out.values())
