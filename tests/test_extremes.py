@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from crane_mj.common import stepping
 from crane_mj.common.errors import InterpenetrationError
+from crane_mj.rig import generator
 from crane_mj.rig import params as P
 from crane_mj.rig.compiled import make_rig
 from crane_mj.rig.variants import VARIANTS
@@ -92,13 +96,18 @@ def test_fema_records_at_4g_both_directions_run_to_the_end(record: str) -> None:
 
 
 def test_a_guard_violation_is_one_line_exit_2_and_no_output(
-    tmp_path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """A 20 g sine drives the weight into the hanger deeper than the guard allows."""
+    """A rig file without the weight's contacts: the shake stops, naming the time and bodies."""
     from crane_mj import cli
 
+    for path, text in generator.build().items():
+        for pair in ("weight_hanger", "weight_trolley_frame"):
+            text = re.sub(rf'<pair name="{pair}".*?/>', "", text, flags=re.S)
+        (tmp_path / path.name).write_text(text)
     out = {"json": tmp_path / "s.json", "plot": tmp_path / "s.png", "rrd": tmp_path / "s.rrd"}
-    argv = ["shake", "--sine", "2", "--pga", "20", "--duration", "1"]
+    argv = ["shake", "--model", str(tmp_path / generator.SCENE_PATH.name), "--sine", "2",
+            "--pga", "2", "--duration", "6"]
     argv += [a for k, p in out.items() for a in (f"--{k}", str(p))]
     assert cli.main(argv) == 2
     lines = capsys.readouterr().err.strip().splitlines()

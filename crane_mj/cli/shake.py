@@ -8,7 +8,7 @@ from typing import Any
 
 from crane_mj.cli import argtypes
 from crane_mj.common import outputs
-from crane_mj.rig import variants
+from crane_mj.rig import generator, variants
 from crane_mj.rig.compiled import make_rig
 from crane_mj.seismic import excitation, response, shake_outputs, sources
 from crane_mj.seismic.motion import SNIP_INTENSITY_PGA_G, VERTICAL_TO_HORIZONTAL
@@ -42,6 +42,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                            f"{i}: {g:g} g" for i, g in sorted(SNIP_INTENSITY_PGA_G.items())))
     p.add_argument("--component", choices=excitation.COMPONENTS, default="vertical",
                    help="direction(s) the base moves in (default vertical)")
+    p.add_argument("--model", type=Path, default=generator.SCENE_PATH, metavar="PATH",
+                   help="MJCF file of the rig (default: the packaged scene)")
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear",
                    help="model variant (default nonlinear)")
     p.add_argument("--duration", type=argtypes.positive, default=None, metavar="S",
@@ -64,7 +66,7 @@ def run(args: argparse.Namespace) -> None:
         outputs.check_writable(path, what)
     if args.plot is not None:
         outputs.figure_format(args.plot)
-    the_rig = make_rig(variant=args.variant)
+    the_rig = make_rig(args.model, variant=args.variant)
     dt = float(the_rig.model.opt.timestep)
     source = sources.Source(args.record, args.fema, args.synthetic, args.sine)
     loaded = sources.load_motion(source, dt, args.duration)

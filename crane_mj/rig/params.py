@@ -109,9 +109,11 @@ WEIGHT_IMPACT_DURATION_S = 2.0e-3
 """Duration of one of the weight's strikes [s]: steel through bolted brackets
 meets for a few ms; 2 ms spans 10 steps of :data:`TIMESTEP_S`, enough to
 resolve the contact's half period. tests/test_impacts.py measures both."""
-GUARD_PENETRATION_M = 0.005
-"""The deepest allowed interpenetration of any two bodies [m]: far above the
-soft contacts' millimetre penetrations, far below a pass-through."""
+GUARD_PENETRATION_M = 0.0075
+"""The deepest allowed interpenetration of any two bodies [m]: half the hanger's
+thickness, beyond which the weight is on its way through the trolley; above the
+soft strikes' own compression at the campaigns' intensities (docs/model.md,
+benchmarks/extremes_fema.py)."""
 WHEEL_RADIUS_M = 0.015
 """Radius of the trolley's contact wheel (a sphere geom) [m]; geometry only."""
 

@@ -120,18 +120,35 @@ def _modal_keys(base: BaseMotion) -> dict[str, Any]:
     }
 
 
+def _episodes(contacts: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Contact intervals [s] merged where they are apart by less than a flight.
+
+    The gap must reach ``criteria.MIN_SEPARATION_S`` for the next contact to
+    count as a new strike: a weight pressed against the hanger flickers in and
+    out of contact step by step, as the trolley does on the bridge.
+    """
+    merged: list[tuple[float, float]] = []
+    for start, end in contacts:
+        if merged and start - merged[-1][1] < criteria.MIN_SEPARATION_S:
+            merged[-1] = (merged[-1][0], end)
+        else:
+            merged.append((start, end))
+    return merged
+
+
 def _weight_keys(rig: Rig, run: stepping.Run) -> dict[str, Any]:
     """The weight's swing, rise and impacts.
 
     The swing is the cord's angle only while the cord is taut (a slack cord's
     ends say nothing of an angle); the rise is the weight's height relative to
     the trolley above its position at t = 0 (the hanging equilibrium); the
-    clearance is the gap between the weight and the trolley's hanger; an
-    impact is a contact episode of the weight with the hanger or the foundation.
+    clearance is the gap between the weight and the trolley; an impact is a
+    contact episode of the weight with the trolley or the foundation, after at
+    least ``criteria.MIN_SEPARATION_S`` apart from the last.
     """
     taut = run.cord_tension > 0.0
     relative = run.weight - run.trolley
-    impacts = criteria.separations(run.time, run.weight_impact > 0.0)
+    impacts = _episodes(criteria.separations(run.time, run.weight_impact > 0.0))
     return {
         "max_taut_swing_deg": float(np.max(cord_angle_deg(rig, run)[taut])) if taut.any() else 0.0,
         "max_weight_rise_mm": float(np.max(relative - relative[0])) * 1e3,
