@@ -89,7 +89,7 @@ def _print_drop(summary: dict, rrd: Path) -> None:
           f"contact {peaks['contact_force_n']:.1f} N")
     print(f"  bounce: trolley off the bridge for {s['bounce_s']:.3f} s in all; first lift-off "
           f"at {s['first_liftoff_s']:.3f} s")
-    print(f"  weight: closest to the trolley's hanger {s['min_weight_clearance_mm']:.0f} mm, "
+    print(f"  weight: closest to the trolley {s['min_weight_clearance_mm']:.0f} mm, "
           f"peak impact force {s['peak_weight_impact_n']:.0f} N")
     m = s["metrics"]
     print(f"  criteria: bridge first wave {m['bridge_displacement_amplitude_mm']:.1f} mm, "

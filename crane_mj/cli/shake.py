@@ -96,7 +96,7 @@ def _print(d: dict[str, Any], args: argparse.Namespace) -> None:
           f"{d['max_uplift_mm']:.2f} mm; cord slack {d['slack_count']}x, peak "
           f"{d['peak_cord_tension_n']:.1f} N")
     print(f"  weight: taut swing {d['max_taut_swing_deg']:.2f} deg, rise "
-          f"{d['max_weight_rise_mm']:.1f} mm, closest to the hanger "
+          f"{d['max_weight_rise_mm']:.1f} mm, closest to the trolley "
           f"{d['min_weight_clearance_mm']:.1f} mm, impacts {d['weight_impact_count']}x "
           f"(peak {d['peak_weight_impact_n']:.0f} N)")
     if d.get("rsa_peak_bridge_mm") is not None:
