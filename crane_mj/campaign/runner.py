@@ -44,11 +44,7 @@ PEAK_KEYS: tuple[str, ...] = (
     "max_uplift_mm",
     "slack_count",
     "peak_cord_tension_n",
-    "max_taut_swing_deg",
-    "max_weight_rise_mm",
-    "min_weight_clearance_mm",
-    "weight_impact_count",
-    "peak_weight_impact_n",
+    *response.WEIGHT_KEYS,
 )
 """The shake summary's peaks and counts kept per run (:func:`crane_mj.seismic.response.summary`)."""
 

@@ -21,6 +21,15 @@ from crane_mj.rig.compiled import Rig
 from crane_mj.seismic.excitation import BaseMotion
 from crane_mj.seismic.modal import modal_estimate
 
+WEIGHT_KEYS: tuple[str, ...] = (
+    "max_taut_swing_deg",
+    "max_weight_rise_mm",
+    "min_weight_clearance_mm",
+    "weight_impact_count",
+    "peak_weight_impact_n",
+)
+"""The summary's keys of the weight's swing, rise, clearance and strikes (:func:`summary`)."""
+
 SUMMARY_KEYS: tuple[str, ...] = (
     "record",
     "pga_g",
@@ -36,11 +45,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "max_uplift_mm",
     "slack_count",
     "peak_cord_tension_n",
-    "max_taut_swing_deg",
-    "max_weight_rise_mm",
-    "min_weight_clearance_mm",
-    "weight_impact_count",
-    "peak_weight_impact_n",
+    *WEIGHT_KEYS,
 )
 """The summary's principal JSON keys, in order (:func:`summary` adds a few more)."""
 
