@@ -18,14 +18,14 @@ Run: python benchmarks/extremes_sensitivity.py
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from crane_mj.rig import generator
 from crane_mj.rig import params as P
 from crane_mj.rig.compiled import Rig, make_rig
+from crane_mj.rig.rigparams import PAPER
 from crane_mj.seismic import excitation, response, sources, synthetic
 
 KEYS = ("weight_impact_count", "peak_weight_impact_n", "max_weight_rise_mm",
@@ -47,24 +47,12 @@ def motions() -> dict[str, excitation.BaseMotion]:
     }
 
 
-@contextmanager
-def patched(name: str, value: float) -> Iterator[None]:
-    """params.NAME = value for the block."""
-    old = getattr(P, name)
-    setattr(P, name, value)
-    try:
-        yield
-    finally:
-        setattr(P, name, old)
-
-
 def with_strikes(restitution: float, duration_s: float) -> Callable[[], Rig]:
     """A rig whose weight strikes with this restitution and duration."""
     def build() -> Rig:
         rig = make_rig(variant="nonlinear")
-        with patched("WEIGHT_IMPACT_RESTITUTION", restitution), \
-                patched("WEIGHT_IMPACT_DURATION_S", duration_s):
-            solref = generator.impact_solref(float(rig.model.opt.timestep))
+        solref = generator.impact_solref(PAPER.replace(
+            weight_impact_restitution=restitution, weight_impact_duration_s=duration_s))
         for pair in IMPACT_PAIRS:
             rig.model.pair_solref[rig.model.pair(pair).id] = solref
         return rig
@@ -73,11 +61,8 @@ def with_strikes(restitution: float, duration_s: float) -> Callable[[], Rig]:
 
 def with_rest_length(length_m: float, folder: Path) -> Callable[[], Rig]:
     """A rig generated with this natural cord length, written under ``folder``."""
-    with patched("CORD_REST_LENGTH_M", length_m):
-        texts = generator.build()
-    for path, text in texts.items():
-        (folder / path.name).write_text(text)
-    return lambda: make_rig(folder / generator.SCENE_PATH.name, variant="nonlinear")
+    scene = generator.write(folder, PAPER.replace(cord_rest_length_m=length_m))
+    return lambda: make_rig(scene, variant="nonlinear")
 
 
 def row(label: str, doc: dict[str, Any], ref: dict[str, Any] | None) -> str:

@@ -35,8 +35,9 @@ import mujoco
 
 from crane_mj.common import stepping
 from crane_mj.paper import criteria
-from crane_mj.rig import callback, compiled, generator, variants
+from crane_mj.rig import callback, compiled, generator, rigparams, variants
 from crane_mj.rig import params as P
+from crane_mj.rig.rigparams import PAPER
 from crane_mj.seismic import excitation, response, sources
 
 SEGMENTS = (5, 7, 9, 11, 15, 21, 31, 41)
@@ -186,7 +187,8 @@ def stripped(scene: Path, drop: Callable[[mujoco.MjSpec], None]) -> compiled.Rig
     variant = variants.get("nonlinear")
     compiled.apply_variant(model, variant)
     callback.install()
-    rig = compiled.Rig(model, mujoco.MjData(model), variant, -float(model.opt.gravity[2]))
+    rig = compiled.Rig(model, mujoco.MjData(model), variant, -float(model.opt.gravity[2]),
+                       rigparams.of_model(model))
     rig.reset_held()
     return rig
 
@@ -237,7 +239,7 @@ def main() -> None:
         scenes = {}
         for n in SEGMENTS:
             (Path(tmp) / f"N{n}").mkdir()
-            scenes[n] = generator.write(Path(tmp) / f"N{n}", n)
+            scenes[n] = generator.write(Path(tmp) / f"N{n}", PAPER.replace(segments=n))
         rows = {n: study(scene, base) for n, scene in scenes.items()}
         costs = step_costs_s({n: compiled.make_rig(scene, "nonlinear")
                               for n, scene in scenes.items()})

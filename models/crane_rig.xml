@@ -29,8 +29,20 @@
   <size memory="1M" nuserdata="4"/>
   <!-- read by crane_mj: the chain's geometry, EI [N m^2], the cord's natural
        length [m], C2 [N/m]; gaugeN_weight: the weight of the right-hand hinge in
-       the strain gauge's interpolation between its two hinges -->
+       the strain gauge's interpolation between its two hinges; rig_params: every
+       parameter the model was generated from [SI] -->
   <custom>
+    <text name="rig_params"
+          data="span_m=1.52 bridge_mass_kg=0.503 trolley_mass_kg=1.9 weight_mass_kg=2.63
+                contact_stiffness_N_m=10000000.0 damping_kg_s=5.0 cord_a_N_m=340.0
+                cord_b_N_m=2500.0 cord_c_1_m=20.0 cord_d_m=0.082 cord_C3_N_m=870.0
+                cord_linear_N_m=680.0 switch_k_1_m=1000000.0
+                held_bridge_deflection_m=0.0693 held_cord_elongation_law_m=0.1423
+                held_cord_elongation_linear_m=0.1189 gravity_m_s2=9.81 segments=21
+                section_width_m=0.01 section_height_m=0.012 timestep_s=0.0002
+                cord_rest_length_m=0.3 floor_z_m=-0.85 guide_rope_top_z_m=0.45
+                weight_impact_restitution=0.5 weight_impact_duration_s=0.002
+                guard_penetration_m=0.0075 wheel_radius_m=0.015"/>
     <numeric name="segments" data="21"/>
     <numeric name="segment_length" data="0.072380952381"/>
     <numeric name="section_height" data="0.012"/>

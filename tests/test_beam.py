@@ -16,6 +16,7 @@ import pytest
 
 from crane_mj.rig import callback, compiled, generator, identify
 from crane_mj.rig import params as P
+from crane_mj.rig.rigparams import PAPER
 
 
 def bare_bridge(xml: str | None = None) -> mujoco.MjModel:
@@ -58,7 +59,7 @@ def _first_frequency(model: mujoco.MjModel) -> float:
     model.dof_damping[:] = 0.0
     n = int(model.numeric("segments").data[0])
     EI = float(model.numeric("EI").data[0])
-    statics = identify.chain_statics(EI, 1.0, n, self_weight=False)
+    statics = identify.chain_statics(EI, 1.0, PAPER.replace(segments=n), self_weight=False)
     data = mujoco.MjData(model)
     for i, angle in enumerate(statics.hinge_angles):
         data.qpos[model.joint("pin" if i == 0 else f"bend_{i}").qposadr[0]] = angle
@@ -93,7 +94,7 @@ def test_chosen_chain_matches_beam_theory(bridge_model: mujoco.MjModel) -> None:
 def test_errors_fall_with_segments(segments: int) -> None:
     """Coarser chains are worse than the chosen one: the choice sits on a converging curve."""
     chosen_static, chosen_freq = _errors(bare_bridge())
-    static, freq = _errors(bare_bridge(generator.build_xml(segments)))
+    static, freq = _errors(bare_bridge(generator.build_xml(PAPER.replace(segments=segments))))
     print(f"N={segments}: static {static:+.3%} freq {freq:+.3%}; chosen {chosen_static:+.3%}"
           f" {chosen_freq:+.3%}")
     assert abs(static) > abs(chosen_static)

@@ -721,7 +721,7 @@ def test_a_record_without_intensity_is_refused_before_any_run(
     fake: FakeShake, monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
     capsys: pytest.CaptureFixture[str]
 ) -> None:
-    monkeypatch.setattr(runner, "intensity_g", lambda base, im: 0.0)
+    monkeypatch.setattr(runner, "intensity_g", lambda base, im, rig: 0.0)
     line = _one_line_error(capsys, [*FAKE_STRIPES, "--out", str(tmp_path / "x")])
     assert "synthetic:0 (kanai-tajimi seed 0): its pga is 0 g, so it cannot be scaled" in line
     assert fake.calls == [] and not (tmp_path / "x").exists()

@@ -118,7 +118,8 @@ def test_bounds_are_inclusive_unless_open(tmp_path: Path) -> None:
 
 ERRORS = [
     ("\n\nspan_mm = 1.6\n", "line 3: span_mm: unknown key; did you mean span_m (m)? "
-     "allowed: span_m, bridge_mass_kg, "),
+     "(`crane-mj params --toml FILE` writes every key)"),
+    ("zzz = 1.6\n", "line 1: zzz: unknown key; allowed: span_m, bridge_mass_kg, "),
     ("span_m = '1520 mm'\n", "line 1: span_m: expected a number in m, got the string '1520 mm'"),
     ("# a = 1\nspan_m = true\n", "line 2: span_m: expected a number in m, got the boolean true"),
     ("cord_a_N_m = [1.0]\n", "line 1: cord_a_N_m: expected a number in N/m, got an array"),

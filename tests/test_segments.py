@@ -17,6 +17,7 @@ from crane_mj.common.errors import CraneError
 from crane_mj.paper import criteria
 from crane_mj.rig import compiled, cordlaw, generator, mjcf_text, variants
 from crane_mj.rig import params as P
+from crane_mj.rig.rigparams import PAPER
 from crane_mj.seismic import excitation, response, sources
 
 REFERENCE = 41
@@ -26,7 +27,7 @@ BOUND = 0.01  # measured at N = 21: 0.24 % at most (a bounce one step longer), s
 @pytest.mark.parametrize("segments", [3, 4, 22, 0, -5, 7.0, True])
 def test_the_generator_refuses_a_bridge_it_cannot_build(tmp_path: Path, segments: object) -> None:
     with pytest.raises(CraneError, match="odd number of segments, at least 5") as err:
-        generator.write(tmp_path, segments)  # type: ignore[arg-type]
+        generator.write(tmp_path, PAPER.replace(segments=segments))  # type: ignore[arg-type]
     assert "\n" not in str(err.value)
     assert list(tmp_path.iterdir()) == []
 
@@ -36,8 +37,9 @@ def test_the_generator_refuses_a_bridge_it_cannot_build(tmp_path: Path, segments
 def test_gauges_read_the_hinges_either_side_of_the_quarter_spans(segments: int) -> None:
     """Both gauges interpolate two interior hinges to x = L/4 and 3L/4, mirrored."""
     seg = P.SPAN_M / segments
-    left1, w1 = mjcf_text.gauge_hinges(segments, P.SPAN_M / 4)
-    left2, w2 = mjcf_text.gauge_hinges(segments, 3 * P.SPAN_M / 4)
+    rig = PAPER.replace(segments=segments)
+    left1, w1 = mjcf_text.gauge_hinges(rig, P.SPAN_M / 4)
+    left2, w2 = mjcf_text.gauge_hinges(rig, 3 * P.SPAN_M / 4)
     for left, w, x in ((left1, w1, P.SPAN_M / 4), (left2, w2, 3 * P.SPAN_M / 4)):
         assert 1 <= left and left + 1 <= segments - 1
         assert 0.0 < w < 1.0
@@ -51,7 +53,7 @@ def test_a_rig_of_7_segments_is_valid_and_held_static(tmp_path: Path) -> None:
     held, nothing moves by more than 0.1 mm over 1 s, the bridge at 69.3 mm, the
     contact's measured stiffness C2 within 2 %, both gauges reading alike."""
     n = 7
-    scene = generator.write(tmp_path, n)
+    scene = generator.write(tmp_path, PAPER.replace(segments=n))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["crane_rig.xml", "scene.xml"]
     model = compiled.load_model(scene)
     assert int(model.numeric("segments").data[0]) == n
@@ -98,7 +100,7 @@ def test_the_default_segments_are_converged(tmp_path: Path) -> None:
     """The Table's four criteria of every variant, and the bridge and strain peaks of a
     first-mode sine (1.96 Hz, 0.2 g, vertical; the strain is the peak most sensitive to
     N), at params.SEGMENTS within BOUND of N = 41."""
-    fine = generator.write(tmp_path, REFERENCE)
+    fine = generator.write(tmp_path, PAPER.replace(segments=REFERENCE))
     for v in variants.VARIANTS:
         ours, ref = _drop_criteria(generator.SCENE_PATH, v), _drop_criteria(fine, v)
         for c in P.CRITERIA:

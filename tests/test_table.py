@@ -20,6 +20,7 @@ from crane_mj import cli
 from crane_mj.paper import criteria, table
 from crane_mj.rig import params as P
 from crane_mj.rig import variants
+from crane_mj.rig.rigparams import PAPER
 
 pytestmark = pytest.mark.slow  # every test reads the whole table (about 10 s to build)
 
@@ -91,7 +92,7 @@ def test_one_sided_variants_agree_with_the_sharp_switch(the_table: table.Table,
 
 def test_results_do_not_depend_on_the_process(the_table: table.Table) -> None:
     """A job run in this process equals the pool's record bit for bit."""
-    here = table.run_job(("replica", "linear", the_table.duration_s))
+    here = table.run_job(("replica", "linear", the_table.duration_s, PAPER))
     pooled = the_table.get("replica", "linear")
     assert here.criteria == pooled.criteria
     assert np.array_equal(here.bridge_m, pooled.bridge_m)

@@ -30,6 +30,7 @@ from crane_mj.campaign import runner
 from crane_mj.campaign.definition import RunSpec
 from crane_mj.common import threads
 from crane_mj.common.errors import CraneError
+from crane_mj.rig.rigparams import RigParams
 from crane_mj.seismic import response
 
 Outcome = dict[str, Any] | CraneError
@@ -51,7 +52,7 @@ class _Runs:
 
     def __init__(self, nthread: int, slots: int | None = None) -> None:
         self._nthread, self._slots = nthread, slots
-        self._shakes: dict[str, response.Shakes] = {}
+        self._shakes: dict[tuple[str, RigParams], response.Shakes] = {}
         self._flight: dict[Hashable, tuple[RunSpec, Any, dict[str, Any]]] = {}
 
     @property
@@ -61,7 +62,7 @@ class _Runs:
 
     def free(self, spec: RunSpec) -> bool:
         """Whether ``spec`` can start now."""
-        shakes = self._shakes.get(spec.variant)
+        shakes = self._shakes.get((spec.variant, spec.rig))
         return shakes.free > 0 if shakes is not None else True
 
     def start(self, key: Hashable, spec: RunSpec) -> Outcome | None:
@@ -76,10 +77,10 @@ class _Runs:
             except CraneError as exc:
                 result = exc
             return runner.finish(spec, rig, row, result)
-        shakes = self._shakes.get(spec.variant)
+        shakes = self._shakes.get((spec.variant, spec.rig))
         if shakes is None:
-            shakes = self._shakes[spec.variant] = response.Shakes(rig, self._nthread,
-                                                                       self._slots)
+            shakes = self._shakes[spec.variant, spec.rig] = response.Shakes(
+                rig, self._nthread, self._slots)
         try:
             shakes.start(key, applied)
         except CraneError as exc:  # as response.shake raises it before stepping

@@ -19,9 +19,10 @@ from typing import Any
 from crane_mj.campaign.definition import MANIFEST_SCHEMA
 from crane_mj.campaign.outdir import FRAGILITY_JSON, IDA_JSON, MANIFEST, RESULTS
 from crane_mj.common.errors import CraneError
+from crane_mj.rig.rigparams import PAPER
 
 KEYS = ("variant", "component", "limit_state", "method", "suite", "levels_g", "hunt",
-        "duration_s", "timestep_s", "model_sha256")
+        "duration_s", "timestep_s", "rig", "model_sha256")
 """The manifest keys a legend may name, in the order it names them."""
 
 
@@ -77,6 +78,10 @@ def _value(key: str, value: Any) -> str:
                 f"resolution {value['resolution']:g} g")
     if key == "model_sha256":
         return f"model {str(value)[:8]}"
+    if key == "rig":
+        paper = PAPER.as_dict()
+        own = [f"{k} {v:g}" for k, v in value.items() if paper.get(k) != v]
+        return "rig " + (", ".join(own) if own else "paper")
     if key == "duration_s":
         return f"duration {value:g} s" if value is not None else "full duration"
     if key == "timestep_s":

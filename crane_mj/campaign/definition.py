@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from crane_mj.common.errors import CraneError
+from crane_mj.rig.rigparams import PAPER, RigParams
 from crane_mj.seismic import huntfill
 from crane_mj.seismic.fema import fema_names
 from crane_mj.seismic.sources import Source
@@ -182,13 +183,15 @@ class RunSpec:
     variant: str
     duration_s: float | None
     limit_state: LimitState
+    rig: RigParams = PAPER
 
 
 @dataclass(frozen=True)
 class Campaign:
     """A campaign's definition (its manifest) and its records.
 
-    ``levels`` [g] for stripes, ``hunt`` for IDA (the other one None).
+    ``levels`` [g] for stripes, ``hunt`` for IDA (the other one None);
+    ``rig``: the parameters of the rig every run shakes (a rig file's, or the paper's).
     """
 
     suite: str
@@ -202,6 +205,7 @@ class Campaign:
     component: str
     duration_s: float | None
     timestep_s: float
+    rig: RigParams = PAPER
 
     def manifest(self) -> dict[str, Any]:
         """The defining arguments, as written to ``manifest.json``."""
@@ -219,18 +223,21 @@ class Campaign:
             "component": self.component,
             "duration_s": self.duration_s,
             "timestep_s": self.timestep_s,
-            "model_sha256": model_digest(),
+            "rig": self.rig.as_dict(),
+            "model_sha256": model_digest(self.rig),
         }
 
     def spec(self, record: RecordRef, level: float) -> RunSpec:
         """The run of ``record`` at intensity ``level`` [g]."""
         return RunSpec(record, self.im, level, self.component, self.variant, self.duration_s,
-                       self.limit_state)
+                       self.limit_state, self.rig)
 
 
 @functools.cache
-def model_digest() -> str:
-    """SHA-256 of the rig's model files: a campaign resumes only on the same model."""
-    from crane_mj.rig import generator
+def model_digest(rig: RigParams = PAPER) -> str:
+    """SHA-256 of the model files of ``rig``: a campaign resumes only on the same model."""
+    from crane_mj.rig import generator, scenes
 
-    return hashlib.sha256(b"".join(p.read_bytes() for p in generator.MODEL_FILES)).hexdigest()
+    folder = scenes.scene(rig).parent
+    return hashlib.sha256(
+        b"".join((folder / p.name).read_bytes() for p in generator.MODEL_FILES)).hexdigest()

@@ -13,6 +13,7 @@ import mujoco
 from crane_mj.campaign import runner
 from crane_mj.campaign.definition import Campaign
 from crane_mj.common import memory, stepping
+from crane_mj.rig import scenes
 from crane_mj.rig.compiled import make_rig
 from crane_mj.seismic import excitation
 
@@ -46,7 +47,7 @@ def check(campaign: Campaign, at_once: int) -> None:
     memory checked) and its unscaled motion built as the runs will build it
     (:func:`crane_mj.campaign.runner.unit_motion`).
     """
-    per_step = run_bytes_per_step(make_rig(variant=campaign.variant).model)
+    per_step = run_bytes_per_step(make_rig(scenes.scene(campaign.rig), campaign.variant).model)
     if campaign.duration_s is not None:
         check_memory(campaign, per_step, campaign.duration_s, at_once,
                      f"--duration {campaign.duration_s:g} s")
@@ -58,4 +59,4 @@ def check(campaign: Campaign, at_once: int) -> None:
                 check_memory(campaign, per_step, length, at_once, f"{record.key} ({length:g} s)")
                 checked = length
         runner.unit_motion(record, campaign.component, campaign.duration_s,
-                           campaign.timestep_s, campaign.im)
+                           campaign.timestep_s, campaign.im, campaign.rig)

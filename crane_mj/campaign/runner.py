@@ -21,7 +21,9 @@ import numpy as np
 from crane_mj.campaign.definition import RecordRef, RunSpec
 from crane_mj.common.errors import CraneError
 from crane_mj.paper import reference
+from crane_mj.rig import scenes
 from crane_mj.rig.compiled import Rig, make_rig
+from crane_mj.rig.rigparams import PAPER, RigParams
 from crane_mj.seismic import excitation, response, sources, spectra
 from crane_mj.seismic.motion import STANDARD_GRAVITY_M_S2
 
@@ -61,12 +63,15 @@ COLUMNS: tuple[str, ...] = (
 _local = threading.local()
 
 
-def _rig(variant: str) -> Rig:
-    """This thread's rig of ``variant`` (built once; each shake resets it), native callbacks."""
+def _rig(variant: str, params: RigParams) -> Rig:
+    """This thread's rig of ``variant`` of ``params`` (built once; each shake resets it).
+
+    Its callbacks are native where available.
+    """
     rigs = _local.__dict__.setdefault("rigs", {})
-    if variant not in rigs:
-        rigs[variant] = make_rig(variant=variant, native=None)
-    return rigs[variant]
+    if (variant, params) not in rigs:
+        rigs[variant, params] = make_rig(scenes.scene(params), variant, native=None)
+    return rigs[variant, params]
 
 
 @functools.lru_cache(maxsize=8)
@@ -76,17 +81,18 @@ def load(source: sources.Source, dt_s: float, duration_s: float | None) -> sourc
 
 
 @functools.cache
-def first_period_s() -> float:
-    """T1 of the linear lumped model [s], the period of the sa-t1 intensity measure."""
-    return 1.0 / float(reference.natural_frequencies_hz()[0])
+def first_period_s(rig: RigParams = PAPER) -> float:
+    """T1 of ``rig``'s linear lumped model [s], the period of the sa-t1 intensity measure."""
+    return 1.0 / float(reference.natural_frequencies_hz(rig)[0])
 
 
-def intensity_g(base: excitation.BaseMotion, im: str) -> float:
-    """The intensity measure ``im`` of an applied base motion [g]."""
+def intensity_g(base: excitation.BaseMotion, im: str, rig: RigParams = PAPER) -> float:
+    """The intensity measure ``im`` of an applied base motion [g] (sa-t1: at ``rig``'s T1)."""
     if im == "pga":
         return base.pga_g
     acc = base.horizontal_m_s2 if base.component == "horizontal" else base.vertical_m_s2
-    psa = spectra.response_spectrum(acc, base.dt_s, np.array([first_period_s()]), SA_DAMPING)
+    period = np.array([first_period_s(rig)])
+    psa = spectra.response_spectrum(acc, base.dt_s, period, SA_DAMPING)
     return float(psa[0]) / STANDARD_GRAVITY_M_S2
 
 
@@ -98,7 +104,8 @@ def _base(loaded: sources.Loaded, component: str, dt_s: float,
 
 
 def unit_motion(record: RecordRef, component: str, duration_s: float | None, dt_s: float,
-                im: str) -> tuple[sources.Loaded, excitation.BaseMotion, float]:
+                im: str, rig: RigParams = PAPER,
+                ) -> tuple[sources.Loaded, excitation.BaseMotion, float]:
     """The record as loaded, its unscaled base motion and that motion's IM [g].
 
     CraneError if the record cannot be loaded or its IM is not positive and
@@ -106,7 +113,7 @@ def unit_motion(record: RecordRef, component: str, duration_s: float | None, dt_
     """
     loaded = load(record.source, dt_s, duration_s)
     unit = _base(loaded, component, dt_s, None)
-    value = intensity_g(unit, im)
+    value = intensity_g(unit, im, rig)
     if not (math.isfinite(value) and value > 0):
         raise CraneError(f"{record.key} ({unit.name}): its {im} is {value:g} g, so it cannot "
                          "be scaled to an intensity")
@@ -120,16 +127,17 @@ def prepare(spec: RunSpec) -> tuple[Rig, excitation.BaseMotion, dict[str, Any]]:
     its IM measured unscaled (:func:`unit_motion`), and the motion scaled by
     level / IM [g / g], to shake the variant's rig at the model's timestep.
     """
-    the_rig = _rig(spec.variant)
+    the_rig = _rig(spec.variant, spec.rig)
     dt = float(the_rig.model.opt.timestep)
-    loaded, unit, im = unit_motion(spec.record, spec.component, spec.duration_s, dt, spec.im)
+    loaded, unit, im = unit_motion(spec.record, spec.component, spec.duration_s, dt, spec.im,
+                                   spec.rig)
     scale = spec.level_g / im
     applied = _base(loaded, spec.component, dt, scale * unit.pga_g)
     row: dict[str, Any] = {
         "record_key": spec.record.key,
         "record": applied.name,
         "im_g": spec.level_g,
-        "im_applied_g": intensity_g(applied, spec.im),
+        "im_applied_g": intensity_g(applied, spec.im, spec.rig),
         "scale_factor": applied.pga_g / unit.pga_g,
     }
     return the_rig, applied, row

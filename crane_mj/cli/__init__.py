@@ -37,6 +37,12 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+def _report(exc: CraneError) -> None:
+    """Print the error, one ``crane-mj: error:`` line per problem it names."""
+    for line in str(exc).splitlines() or [""]:
+        print(f"crane-mj: error: {line}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``crane-mj``."""
     from crane_mj.cli import campaign, campaign_compare, compare, drop, params, shake, table, view
@@ -52,9 +58,9 @@ def main(argv: list[str] | None = None) -> int:
         print("crane-mj: interrupted", file=sys.stderr)
         return 130
     except SimulationError as exc:
-        print(f"crane-mj: error: {exc}", file=sys.stderr)
+        _report(exc)
         return 3
     except CraneError as exc:
-        print(f"crane-mj: error: {exc}", file=sys.stderr)
+        _report(exc)
         return 2
     return 0

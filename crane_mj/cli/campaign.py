@@ -23,10 +23,11 @@ from crane_mj.campaign import (
 )
 from crane_mj.campaign.execute import execute
 from crane_mj.campaign.results import Analysis, write_results
-from crane_mj.cli import argtypes
+from crane_mj.cli import argtypes, rigoption
 from crane_mj.common.errors import CraneError, SimulationError
 from crane_mj.rig import variants
 from crane_mj.rig.compiled import make_rig
+from crane_mj.rig.rigparams import PAPER
 from crane_mj.seismic import excitation, huntfill
 
 
@@ -70,6 +71,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    metavar="G", help="stripes: increasing intensities [g], e.g. 0.2 0.4 or "
                    "0.2,0.4")
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
+    rigoption.add(p, model=False)
     p.add_argument("--component", choices=excitation.COMPONENTS, default="vertical")
     p.add_argument("--duration", type=argtypes.positive, default=None, metavar="S",
                    help="simulated seconds per run (records cut, synthetics this long); default "
@@ -124,10 +126,12 @@ def campaign_from_args(args: argparse.Namespace) -> definition.Campaign:
         hunt = huntfill.HuntParams(args.im_start, args.im_step, args.im_growth,
                                     args.resolution, args.im_max)
         definition.check_hunt(hunt)
-    timestep = float(make_rig(variant=args.variant).model.opt.timestep)
+    rig = rigoption.loaded(args)
+    params = PAPER if rig is None else rig.params
+    timestep = float(make_rig(rigoption.scene(args, rig), args.variant).model.opt.timestep)
     return definition.Campaign(args.suite.strip(), tuple(records), args.im, limit, args.method,
                                levels, hunt, args.variant, args.component, args.duration,
-                               timestep)
+                               timestep, params)
 
 
 def run(args: argparse.Namespace) -> None:

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
-from crane_mj.cli import argtypes
+from crane_mj.cli import argtypes, rigoption
 from crane_mj.common import outputs, recording
 from crane_mj.common.errors import CraneError
 from crane_mj.paper import criteria
 from crane_mj.paper.table import DURATION_S
-from crane_mj.rig import generator, variants
 from crane_mj.rig import params as P
+from crane_mj.rig import variants
 
 DEFAULT_DROP_RRD = Path("recordings") / "drop.rrd"
 
@@ -21,8 +21,7 @@ DEFAULT_DROP_RRD = Path("recordings") / "drop.rrd"
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``crane-mj drop``."""
     p = sub.add_parser("drop", help="hook-release test: release the held rig, record the channels")
-    p.add_argument("--model", type=Path, default=generator.SCENE_PATH,
-                   help="MJCF file of the rig (default: models/scene.xml)")
+    rigoption.add(p)
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
     p.add_argument("--duration", type=argtypes.positive, default=3.0, help="simulated seconds")
     p.add_argument("--rate", type=argtypes.positive, default=P.SAMPLE_RATE_HZ,
@@ -52,12 +51,14 @@ def run(args: argparse.Namespace) -> None:
     if args.duration < 1.0 / args.rate:
         raise CraneError(f"--duration {args.duration:g} s is shorter than one sample at --rate "
                          f"{args.rate:g} Hz ({1.0 / args.rate:g} s)")
-    the_rig = compiled.make_rig(args.model, args.variant)
+    rig = rigoption.loaded(args)
+    path = rigoption.scene(args, rig)
+    the_rig = compiled.make_rig(path, args.variant)
     step_rate = 1.0 / the_rig.model.opt.timestep
     if step_rate < criteria.MIN_SAMPLE_RATE_HZ:
         raise CraneError(
-            f"{args.model}: timestep {1 / step_rate:g} s: the paper's criteria need samples at "
-            f"{criteria.MIN_SAMPLE_RATE_HZ:g} Hz or faster (a timestep of at most "
+            f"{args.rig or path}: timestep {1 / step_rate:g} s: the paper's criteria need samples "
+            f"at {criteria.MIN_SAMPLE_RATE_HZ:g} Hz or faster (a timestep of at most "
             f"{1 / criteria.MIN_SAMPLE_RATE_HZ:g} s)")
     every = stepping.steps_per_sample(the_rig.model.opt.timestep, args.rate)
     recording.channel_every(the_rig.model.opt.timestep, args.rrd_rate)
@@ -81,6 +82,7 @@ def run(args: argparse.Namespace) -> None:
     summary["min_weight_clearance_mm"] = float(np.min(full.gaps["gap_weight_trolley"])) * 1e3
     summary["peak_weight_impact_n"] = float(np.max(full.weight_impact))
     summary["metrics"] = four
+    summary["rig"] = rigoption.document(the_rig.params, rig)
     with files:
         recording.write_run(the_rig, full, files.staged("--rrd"), viewer,
                             events=events.of_run(full, release=True),

@@ -6,10 +6,10 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from crane_mj.cli import argtypes
+from crane_mj.cli import argtypes, rigoption
 from crane_mj.common import memory, outputs, recording
-from crane_mj.rig import generator, variants
 from crane_mj.rig import params as P
+from crane_mj.rig import variants
 from crane_mj.rig.compiled import make_rig
 from crane_mj.seismic import excitation, response, shake_outputs, sources
 from crane_mj.seismic.motion import SNIP_INTENSITY_PGA_G, VERTICAL_TO_HORIZONTAL
@@ -43,8 +43,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                            f"{i}: {g:g} g" for i, g in sorted(SNIP_INTENSITY_PGA_G.items())))
     p.add_argument("--component", choices=excitation.COMPONENTS, default="vertical",
                    help="direction(s) the base moves in (default vertical)")
-    p.add_argument("--model", type=Path, default=generator.SCENE_PATH, metavar="PATH",
-                   help="MJCF file of the rig (default: the packaged scene)")
+    rigoption.add(p)
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear",
                    help="model variant (default nonlinear)")
     p.add_argument("--duration", type=argtypes.positive, default=None, metavar="S",
@@ -69,7 +68,8 @@ def run(args: argparse.Namespace) -> None:
     """Shake the rig as ``args`` say; write the outputs asked for and print the summary."""
     files = outputs.Outputs({"--rrd": (args.rrd, (".rrd",)), "--json": (args.json, (".json",)),
                              "--plot": (args.plot, outputs.FIGURE_SUFFIXES)})
-    the_rig = make_rig(args.model, variant=args.variant)
+    rig = rigoption.loaded(args)
+    the_rig = make_rig(rigoption.scene(args, rig), variant=args.variant)
     dt = float(the_rig.model.opt.timestep)
     recording.channel_every(dt, args.rrd_rate)
     if args.duration is not None:
@@ -83,6 +83,7 @@ def run(args: argparse.Namespace) -> None:
                                   loaded.baseline)
     result = response.shake(the_rig, base)
     doc = response.summary(the_rig, result)
+    doc["rig"] = rigoption.document(the_rig.params, rig)
     with files:
         if args.rrd is not None:
             shake_outputs.write_recording(the_rig, result, files.staged("--rrd"), args.rrd_rate)

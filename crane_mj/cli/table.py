@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from crane_mj.cli import argtypes
+from crane_mj.cli import argtypes, rigoption
 from crane_mj.common import outputs
 from crane_mj.paper import table as T
 
@@ -23,6 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rrd", type=Path, default=None, metavar="PATH",
                    help="write a rerun recording: the variants side by side on both solvers, "
                    "their events and the published values")
+    rigoption.add(p, model=False)
     p.add_argument("--workers", type=argtypes.positive_int, default=None,
                    help="worker processes (default: the number of cores)")
     p.set_defaults(func=run)
@@ -33,7 +34,7 @@ def run(args: argparse.Namespace) -> None:
     files = outputs.Outputs({"--json": (args.json, (".json",)),
                              "--plot": (args.plot, outputs.FIGURE_SUFFIXES),
                              "--rrd": (args.rrd, (".rrd",))})
-    table = T.build(workers=args.workers)
+    table = T.build(workers=args.workers, rig=rigoption.loaded(args))
     with files:
         if args.plot is not None:
             T.plot(table, files.staged("--plot"))

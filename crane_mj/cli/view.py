@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from crane_mj.rig import generator, variants
+from crane_mj.cli import rigoption
+from crane_mj.rig import variants
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -19,8 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "again: held again); the trolley's frame turns red while it is off the bridge. "
         "Needs a display.")
     p.add_argument("--variant", choices=variants.VARIANTS, default="nonlinear")
-    p.add_argument("--model", type=Path, default=generator.SCENE_PATH,
-                   help="MJCF file of the rig (default: models/scene.xml)")
+    rigoption.add(p)
     p.set_defaults(func=run)
 
 
@@ -29,5 +28,7 @@ def run(args: argparse.Namespace) -> None:
     from crane_mj.common import viewer
     from crane_mj.rig import compiled
 
+    rig = rigoption.loaded(args)
     launch = viewer.launcher()
-    viewer.show(viewer.Session(compiled.make_rig(args.model, args.variant)), launch)
+    viewer.show(viewer.Session(compiled.make_rig(rigoption.scene(args, rig), args.variant)),
+                launch)

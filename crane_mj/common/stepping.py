@@ -377,9 +377,10 @@ def check(rig: Rig, time_s: np.ndarray, sensors: np.ndarray) -> None:
 
     Raises SimulationDivergedError at the first non-finite sample, and
     InterpenetrationError at the first sample where a ``gap_*`` sensor reads
-    below -params.GUARD_PENETRATION_M, naming the time and the two bodies.
+    below minus the rig's ``guard_penetration_m``, naming the time and the two bodies.
     """
     model = rig.model
+    allowed = rig.params.guard_penetration_m
     bad = np.flatnonzero(~np.isfinite(sensors).all(axis=1))
     if bad.size:
         raise SimulationDivergedError(
@@ -387,13 +388,13 @@ def check(rig: Rig, time_s: np.ndarray, sensors: np.ndarray) -> None:
         )
     for name in gap_sensors(model):
         gap = _sensor(model, sensors, name)[:, 0]
-        deep = np.flatnonzero(gap < -P.GUARD_PENETRATION_M)
+        deep = np.flatnonzero(gap < -allowed)
         if deep.size:
             i = int(deep[0])
             first, second = _sensor_bodies(model, name)
             raise InterpenetrationError(
                 f"t = {time_s[i]:.4f} s: {first} and {second} interpenetrate by "
-                f"{-gap[i] * 1e3:.1f} mm (allowed: {P.GUARD_PENETRATION_M * 1e3:g} mm)"
+                f"{-gap[i] * 1e3:.1f} mm (allowed: {allowed * 1e3:g} mm)"
             )
 
 

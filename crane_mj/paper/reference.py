@@ -21,6 +21,7 @@ from scipy.linalg import eigh
 
 from crane_mj.rig import cordlaw, identify, variants
 from crane_mj.rig import params as P
+from crane_mj.rig.rigparams import PAPER, RigParams
 
 DEFAULT_RTOL = 1e-6
 """Default relative tolerance of the Radau solver; justified by
@@ -62,13 +63,14 @@ class ReferenceResult:
     def from_motion(
         cls, variant: str, time_s: np.ndarray, bridge_m: np.ndarray, trolley_m: np.ndarray,
         weight_m: np.ndarray, trolley_acc_m_s2: np.ndarray, weight_acc_m_s2: np.ndarray,
-        switch: str = "arctan",
+        switch: str = "arctan", rig: RigParams = PAPER,
     ) -> ReferenceResult:
         """The channels of a run from its displacements and accelerations.
 
-        The contact force and cord tension by ``variant``'s force laws, and the bounce.
+        The contact force and cord tension by ``variant``'s force laws of
+        ``rig``, and the bounce.
         """
-        contact, cord_law = force_laws(variant, switch)
+        contact, cord_law = force_laws(variant, switch, rig)
         penetration = bridge_m - trolley_m
         return cls(
             time_s=time_s, bridge_m=bridge_m, trolley_m=trolley_m, weight_m=weight_m,
@@ -91,16 +93,17 @@ class ExtraForce:
     jacobian: Callable[[np.ndarray], np.ndarray]
 
 
-def switched_spring(x: float, stiffness_N_m: float) -> tuple[float, float]:
+def switched_spring(x: float, stiffness_N_m: float,
+                    sharpness_1_m: float = PAPER.switch_k_1_m) -> tuple[float, float]:
     """The paper's one-sided spring: force c(x) x with the arctan switch c(x).
 
-    c(x) = C/pi arctan(k x) + C/2, k = params.SWITCH_K_1_M [1/m].
+    c(x) = C/pi arctan(k x) + C/2, k = ``sharpness_1_m`` [1/m] (the paper's 1000 1/mm).
 
     Returns (force [N], slope [N/m]) at deformation x [m] (positive = engaged).
     Evaluated as c = C/pi atan2(1, -k x), the same function without the
     cancellation of arctan(k x) + pi/2 deep in separation.
     """
-    kx = P.SWITCH_K_1_M * x
+    kx = sharpness_1_m * x
     c = stiffness_N_m / math.pi * math.atan2(1.0, -kx)
     slope = c + stiffness_N_m / math.pi * kx / (1.0 + kx * kx)
     return c * x, slope
@@ -115,15 +118,11 @@ def _linear_spring(stiffness_N_m: float) -> ForceLaw:
     return law
 
 
-_CORD = cordlaw.CordLaw.from_params()
-"""The rig's cord: Eq. 1 and the linear cord's stiffness."""
-
-
-def _cord(mode: cordlaw.Mode) -> ForceLaw:
+def _cord(cord: cordlaw.CordLaw, mode: cordlaw.Mode) -> ForceLaw:
     """The cord in ``mode`` (:mod:`crane_mj.rig.cordlaw`): (tension [N], slope [N/m])."""
 
     def law(x: float) -> tuple[float, float]:
-        return _CORD.tension(x, mode), _CORD.slope(x, mode)
+        return cord.tension(x, mode), cord.slope(x, mode)
 
     return law
 
@@ -136,11 +135,11 @@ sharp switch is a measurement tool: it separates what the arctan switch does
 what the distributed bridge does (docs/identification.md, cross-validation)."""
 
 
-def _one_sided(stiffness_N_m: float, switch: str = "arctan") -> ForceLaw:
-    """A one-sided spring of stiffness C [N/m] with the ``switch`` law."""
+def _one_sided(stiffness_N_m: float, switch: str, sharpness_1_m: float) -> ForceLaw:
+    """A one-sided spring of stiffness C [N/m], the ``switch`` law (arctan of that sharpness)."""
 
     def arctan(x: float) -> tuple[float, float]:
-        return switched_spring(x, stiffness_N_m)
+        return switched_spring(x, stiffness_N_m, sharpness_1_m)
 
     def sharp(x: float) -> tuple[float, float]:
         return (stiffness_N_m * x, stiffness_N_m) if x > 0.0 else (0.0, 0.0)
@@ -151,52 +150,54 @@ def _one_sided(stiffness_N_m: float, switch: str = "arctan") -> ForceLaw:
     return laws[switch]
 
 
-def force_laws(variant: str, switch: str = "arctan") -> tuple[ForceLaw, ForceLaw]:
-    """(contact law N(p), cord law T(e)) of ``variant``.
+def force_laws(variant: str, switch: str = "arctan",
+               rig: RigParams = PAPER) -> tuple[ForceLaw, ForceLaw]:
+    """(contact law N(p), cord law T(e)) of ``variant`` of ``rig``.
 
     Each maps a deformation [m] to (force [N], slope [N/m]). The cord law is
     :mod:`crane_mj.rig.cordlaw`'s. ``switch``: the one-sided spring law
     (:data:`SWITCHES`), for the one-sided contact and linear cord.
     """
     v = variants.get(variant)
+    cord = cordlaw.CordLaw.from_params(rig)
     if v.one_sided_contact:
-        contact = _one_sided(P.CONTACT_STIFFNESS_N_M, switch)
+        contact = _one_sided(rig.contact_stiffness_N_m, switch, rig.switch_k_1_m)
     else:
-        contact = _linear_spring(P.CONTACT_STIFFNESS_N_M)
+        contact = _linear_spring(rig.contact_stiffness_N_m)
     mode = cordlaw.Mode.of(v)
     if mode == cordlaw.Mode.LINEAR_SLACK:
-        return contact, _one_sided(_CORD.linear_N_m, switch)
-    return contact, _cord(mode)
+        return contact, _one_sided(cord.linear_N_m, switch, rig.switch_k_1_m)
+    return contact, _cord(cord, mode)
 
 
-def initial_state(variant: str) -> np.ndarray:
-    """The paper's held state [X1, X2, X3, X1', X2', X3'] [m, m/s], up positive."""
-    x1 = -P.HELD_BRIDGE_DEFLECTION_M
-    x3 = x1 - variants.held_cord_elongation_m(variant)
+def initial_state(variant: str, rig: RigParams = PAPER) -> np.ndarray:
+    """``rig``'s held state [X1, X2, X3, X1', X2', X3'] [m, m/s], up positive."""
+    x1 = -identify.identified(rig).held_bridge_deflection_m
+    x3 = x1 - variants.held_cord_elongation_m(variant, rig)
     return np.array([x1, x1, x3, 0.0, 0.0, 0.0])
 
 
-def _masses() -> tuple[float, float, float, float]:
-    """(c1 [N/m], m1, m2, m3 [kg]) of the lumped model."""
-    ident = identify.identified()
-    return ident.c1_N_m, ident.m1_kg, P.TROLLEY_MASS_KG, P.WEIGHT_MASS_KG
+def _masses(rig: RigParams) -> tuple[float, float, float, float]:
+    """(c1 [N/m], m1, m2, m3 [kg]) of ``rig``'s lumped model."""
+    ident = identify.identified(rig)
+    return ident.c1_N_m, ident.m1_kg, rig.trolley_mass_kg, rig.weight_mass_kg
 
 
 def _system(
     variant: str, switch: str = "arctan", extra: ExtraForce | None = None,
-    bridge: tuple[float, float] | None = None,
+    bridge: tuple[float, float] | None = None, rig: RigParams = PAPER,
 ) -> tuple[Callable[[float, np.ndarray], np.ndarray], Callable[[float, np.ndarray], np.ndarray]]:
     """Right-hand side f(t, y) and its Jacobian df/dy of ``variant``.
 
-    The state is y = [X1, X2, X3, X1', X2', X3']; ``extra`` and ``bridge``: see
-    :func:`simulate`.
+    The state is y = [X1, X2, X3, X1', X2', X3']; ``extra``, ``bridge`` and
+    ``rig``: see :func:`simulate`.
     """
-    contact, cord_law = force_laws(variant, switch)
-    c1, m1, m2, m3 = _masses()
+    contact, cord_law = force_laws(variant, switch, rig)
+    c1, m1, m2, m3 = _masses(rig)
     if bridge is not None:
         c1, m1 = bridge
-    mu = P.DAMPING_KG_S
-    g = P.GRAVITY_M_S2
+    mu = rig.damping_kg_s
+    g = rig.gravity_m_s2
 
     def rhs(_t: float, y: np.ndarray) -> np.ndarray:
         x1, x2, x3, v1, v2, v3 = y
@@ -245,8 +246,9 @@ def simulate(
     switch: str = "arctan",
     extra: ExtraForce | None = None,
     bridge: tuple[float, float] | None = None,
+    rig: RigParams = PAPER,
 ) -> ReferenceResult:
-    """Free damped vibration after the hook is cut, from the paper's ICs.
+    """Free damped vibration of ``rig`` after the hook is cut, from the paper's ICs.
 
     Integrates the three-mass equations of ``variant`` over ``duration_s`` [s]
     with Radau IIA at tolerances ``rtol``/``atol`` and samples every channel at
@@ -254,42 +256,45 @@ def simulate(
     spring law (:data:`SWITCHES`; the paper's ``arctan`` unless measuring).
     Studies only, both off by default: ``extra``, a force term added to the
     equations (:class:`ExtraForce`); ``bridge``, (c1 [N/m], m1 [kg]) in place
-    of the identified pair.
+    of the identified pair. ``rig``: the parameters (default the paper's).
     """
     if not (duration_s > 0.0 and sample_rate_hz > 0.0):
         raise ValueError("duration_s and sample_rate_hz must be positive")
-    rhs, jac = _system(variant, switch, extra, bridge)
+    rhs, jac = _system(variant, switch, extra, bridge, rig)
     samples = int(math.floor(duration_s * sample_rate_hz + 1e-9)) + 1
     time = np.arange(samples) / sample_rate_hz
     sol = solve_ivp(
-        rhs, (0.0, float(time[-1])), initial_state(variant), method="Radau",
+        rhs, (0.0, float(time[-1])), initial_state(variant, rig), method="Radau",
         t_eval=time, jac=jac, rtol=rtol, atol=atol,
     )
     if not sol.success:
         raise RuntimeError(f"Radau failed for variant {variant!r}: {sol.message}")
     y = sol.y
     acc = np.array([rhs(0.0, y[:, i])[3:] for i in range(samples)]).T
-    return ReferenceResult.from_motion(variant, time, y[0], y[1], y[2], acc[1], acc[2], switch)
+    return ReferenceResult.from_motion(variant, time, y[0], y[1], y[2], acc[1], acc[2], switch,
+                                       rig)
 
 
-def linear_system_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mass [kg], damping [kg/s] and stiffness [N/m] matrices (M, C, K) of model 1.
+def linear_system_matrices(
+    rig: RigParams = PAPER,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mass [kg], damping [kg/s] and stiffness [N/m] matrices (M, C, K) of ``rig``'s model 1.
 
     The linear model ("linear") for u = [X1, X2, X3]: M u'' + C u' + K u
     = -g M [1, 1, 1]. Dampers mu on X1', X1' - X2', X2' - X3'; springs c1 to
     ground, C2 between bridge and trolley, 680 N/m between trolley and weight.
     """
-    c1, m1, m2, m3 = _masses()
-    mu = P.DAMPING_KG_S
-    c2 = P.CONTACT_STIFFNESS_N_M
-    c3 = _CORD.linear_N_m
+    c1, m1, m2, m3 = _masses(rig)
+    mu = rig.damping_kg_s
+    c2 = rig.contact_stiffness_N_m
+    c3 = rig.cord_linear_N_m
     mass = np.diag([m1, m2, m3])
     damping = mu * np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 1.0]])
     stiffness = np.array([[c1 + c2, -c2, 0.0], [-c2, c2 + c3, -c3], [0.0, -c3, c3]])
     return mass, damping, stiffness
 
 
-def natural_frequencies_hz() -> np.ndarray:
-    """Undamped natural frequencies [Hz] of the linear model, ascending."""
-    mass, _, stiffness = linear_system_matrices()
+def natural_frequencies_hz(rig: RigParams = PAPER) -> np.ndarray:
+    """Undamped natural frequencies [Hz] of ``rig``'s linear model, ascending."""
+    mass, _, stiffness = linear_system_matrices(rig)
     return np.sqrt(eigh(stiffness, mass, eigvals_only=True)) / (2.0 * math.pi)

@@ -24,7 +24,9 @@ import numpy as np
 from crane_mj.common import outputs
 from crane_mj.paper import criteria
 from crane_mj.rig import params as P
-from crane_mj.rig import variants
+from crane_mj.rig import registry, variants
+from crane_mj.rig.rigfile import RigFile
+from crane_mj.rig.rigparams import PAPER, RigParams
 
 DURATION_S = 3.0
 """Record length after the release [s]: the criteria are taken over it."""
@@ -77,15 +79,15 @@ def _record(source: str, variant: str, t: np.ndarray, bridge: np.ndarray, trolle
                   criteria.accelerometer(t, weight), bounce, crit, wall, cord, impact)
 
 
-def run_job(job: tuple[str, str, float]) -> SolverRun:
-    """Run ``(source, variant, duration_s)``: the replica's drop or the reference."""
-    source, variant, duration_s = job
+def run_job(job: tuple[str, str, float, RigParams]) -> SolverRun:
+    """Run ``(source, variant, duration_s, rig)``: the replica's drop or the reference."""
+    source, variant, duration_s, rig = job
     start = time.perf_counter()
     if source == "replica":
         from crane_mj.common import stepping
-        from crane_mj.rig import compiled
+        from crane_mj.rig import compiled, scenes
 
-        run = stepping.drop(compiled.make_rig(variant=variant), duration_s)
+        run = stepping.drop(compiled.make_rig(scenes.scene(rig), variant), duration_s)
         return _record(source, variant, run.time, run.bridge, run.trolley_acc, run.weight_acc,
                        run.bounce > 0, time.perf_counter() - start, run.cord_tension,
                        run.weight_impact)
@@ -93,7 +95,7 @@ def run_job(job: tuple[str, str, float]) -> SolverRun:
         from crane_mj.paper import reference
 
         switch = "sharp" if source == SHARP else "arctan"
-        ref = reference.simulate(variant, duration_s, switch=switch)
+        ref = reference.simulate(variant, duration_s, switch=switch, rig=rig)
         return _record(source, variant, ref.time_s, ref.bridge_m, ref.trolley_acc_m_s2,
                        ref.weight_acc_m_s2, ref.bounce, time.perf_counter() - start,
                        ref.cord_tension_n, None)
@@ -128,6 +130,8 @@ class Table:
     duration_s: float
     wall_time_s: float
     workers: int
+    rig: RigFile | None = None
+    """The rig file every run's parameters came from (None: the paper's rig)."""
 
     def get(self, source: str, variant: str) -> SolverRun:
         """The run of ``variant`` on ``source``."""
@@ -170,17 +174,21 @@ class Table:
             "duration_s": self.duration_s,
             "wall_time_s": self.wall_time_s,
             "workers": self.workers,
+            "rig": (registry.document() if self.rig is None else
+                    registry.document(self.rig.params, self.rig.path, self.rig.keys)),
         }
 
 
-def build(duration_s: float = DURATION_S, workers: int | None = None) -> Table:
-    """Run every variant on both solvers in ``workers`` processes.
+def build(duration_s: float = DURATION_S, workers: int | None = None,
+          rig: RigFile | None = None) -> Table:
+    """Run every variant of ``rig`` (default the paper's) on both solvers in ``workers`` processes.
 
     ``workers`` defaults to the number of cores, at most the number of jobs;
     the runs come back in a fixed order.
     """
-    jobs = [(s, v, duration_s) for v in variants.VARIANTS for s in SOURCES]
-    jobs += [(SHARP, v, duration_s) for v in variants.VARIANTS
+    params = PAPER if rig is None else rig.params
+    jobs = [(s, v, duration_s, params) for v in variants.VARIANTS for s in SOURCES]
+    jobs += [(SHARP, v, duration_s, params) for v in variants.VARIANTS
              if variants.get(v).one_sided_contact]
     jobs.sort(key=lambda j: j[0] == "replica")  # the long reference jobs first
     workers = min(workers or os.cpu_count() or 1, len(jobs))
@@ -190,7 +198,7 @@ def build(duration_s: float = DURATION_S, workers: int | None = None) -> Table:
     else:
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
             runs = list(pool.map(run_job, jobs))
-    return Table(runs, duration_s, time.perf_counter() - start, workers)
+    return Table(runs, duration_s, time.perf_counter() - start, workers, rig)
 
 
 def _fmt(value: float, key: str) -> str:
@@ -206,6 +214,9 @@ def format_table(table: Table) -> str:
     """
     lines = [f"The paper's Table from {table.duration_s:g} s records (deviation from the "
              "experiment in brackets; nothing fitted to it)"]
+    if table.rig is not None:
+        lines.append(f"rig: {table.rig.path} ({', '.join(sorted(table.rig.keys)) or 'no keys'}; "
+                     "the rest the paper's)")
     head = (f"  {'criterion':31s} {'experiment':>10s} {'paper':>7s} {'replica':>17s} "
             f"{'reference':>17s} {'rep/ref':>8s}")
     for v in variants.VARIANTS:

@@ -30,7 +30,7 @@ import numpy as np
 
 from crane_mj.common import mjlog
 from crane_mj.common.errors import CraneError
-from crane_mj.rig import callback, cordlaw, generator, variants
+from crane_mj.rig import callback, cordlaw, generator, rigparams, variants
 
 REQUIRED: tuple[tuple[str, str, int], ...] = (
     ("joint", "trolley_z", 0), ("joint", "weight_z", 0), ("joint", "roller_x", 0),
@@ -55,7 +55,8 @@ REQUIRED: tuple[tuple[str, str, int], ...] = (
 )
 """What the code reads from a rig model by name: (element kind, name, size of its
 data: a sensor's dimension, a numeric's values; 0 when unsized). A model given
-with ``--model`` is checked against it when loaded, not when first used."""
+with ``--model`` is checked against it when loaded, not when first used, and so
+is its ``rig_params`` text (:mod:`crane_mj.rig.rigparams`)."""
 
 
 def load_model(path: Path | str = generator.SCENE_PATH) -> mujoco.MjModel:
@@ -82,6 +83,10 @@ def load_model(path: Path | str = generator.SCENE_PATH) -> mujoco.MjModel:
         has = int(element.dim[0] if kind == "sensor" else element.size[0]) if size else 0
         if has != size:
             raise CraneError(f"{path}: {kind} '{name}' has {has} values; the rig needs {size}")
+    try:
+        rigparams.of_model(model)
+    except (ValueError, TypeError) as exc:
+        raise CraneError(f"{path}: not a crane rig model's parameters: {exc}") from None
     return model
 
 
@@ -108,6 +113,8 @@ class Rig:
     gravity_m_s2: float
     """Gravity of the model [m/s^2]: the at-rest reading of the vertical
     accelerometers, subtracted to zero them."""
+    params: rigparams.RigParams
+    """The parameters the model was generated from (its ``rig_params`` text)."""
 
     @property
     def hook_id(self) -> int:
@@ -213,7 +220,8 @@ def make_rig(path: Path | str = generator.SCENE_PATH, variant: str = "nonlinear"
     apply_variant(model, chosen)
     callback.install(native)
     mjlog.route()
-    rig = Rig(model, mujoco.MjData(model), chosen, -float(model.opt.gravity[2]))
+    rig = Rig(model, mujoco.MjData(model), chosen, -float(model.opt.gravity[2]),
+              rigparams.of_model(model))
     rig.reset_held()
     return rig
 

@@ -29,7 +29,7 @@ from enum import IntEnum
 import mujoco
 import numpy as np
 
-from crane_mj.rig import params as P
+from crane_mj.rig.rigparams import PAPER, RigParams
 from crane_mj.rig.variants import Variant
 
 ACTUATOR = "cord_law"
@@ -161,10 +161,10 @@ class CordLaw:
     rest_length_m: float
 
     @classmethod
-    def from_params(cls) -> CordLaw:
-        """The rig's cord, from :mod:`crane_mj.rig.params`."""
-        return cls(P.CORD_A_N_M, P.CORD_B_N_M, P.CORD_C_1_M, P.CORD_D_M, P.CORD_C3_N_M,
-                   P.CORD_LINEAR_N_M, P.CORD_REST_LENGTH_M)
+    def from_params(cls, rig: RigParams = PAPER) -> CordLaw:
+        """The cord of ``rig`` (default: the paper's)."""
+        return cls(rig.cord_a_N_m, rig.cord_b_N_m, rig.cord_c_1_m, rig.cord_d_m, rig.cord_C3_N_m,
+                   rig.cord_linear_N_m, rig.cord_rest_length_m)
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> CordLaw:
@@ -218,7 +218,7 @@ class CordLaw:
         return np.full_like(x, self.linear_N_m)
 
     def equivalent_linear_stiffness(
-        self, held_elongation_m: float = P.HELD_CORD_ELONGATION_LAW_M
+        self, held_elongation_m: float = PAPER.held_cord_elongation_law_m
     ) -> float:
         """The paper's equivalent linear stiffness [N/m].
 

@@ -1,14 +1,15 @@
 """Writes the model files ``models/crane_rig.xml`` and ``models/scene.xml`` from the parameters.
 
 The committed files are generated, so every number in them comes from
-:mod:`crane_mj.rig.params`; ``tests/test_model_file.py`` fails when they are
-stale. Regenerate with ``python -m crane_mj.rig.generator``. This module
-computes what the text needs (the contact's calibrated solrefs, the weight's
-strikes' solref, the keyframes) and :mod:`crane_mj.rig.mjcf_text` writes it;
-``docs/model.md`` describes the model. The bridge's segment count is a
-parameter (default ``params.SEGMENTS``, the committed files): :func:`write`
-puts a rig of another count in a directory of its own. Units: SI. Entry
-points: :data:`SCENE_PATH`, :func:`build`, :func:`write`, :func:`main`.
+:mod:`crane_mj.rig.params` (the paper's rig, :data:`crane_mj.rig.rigparams.PAPER`);
+``tests/test_model_file.py`` fails when they are stale. Regenerate with
+``python -m crane_mj.rig.generator``. This module computes what the text needs
+(the contact's calibrated solrefs, the weight's strikes' solref, the
+keyframes) and :mod:`crane_mj.rig.mjcf_text` writes it; ``docs/model.md``
+describes the model. Every function takes the rig's parameters (default: the
+paper's, the committed files): :func:`write` puts another rig (a lab's, or
+another segment count) in a directory of its own. Units: SI. Entry points:
+:data:`SCENE_PATH`, :func:`build`, :func:`write`, :func:`main`.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import numpy as np
 
 from crane_mj.common.errors import CraneError
 from crane_mj.rig import callback, identify, mjcf_bodies, mjcf_text, variants
-from crane_mj.rig import params as P
+from crane_mj.rig.rigparams import PAPER, RigParams
 
 MODELS_DIR = Path(str(resources.files("crane_mj.models")))
 """The model files: the repository's ``models/``, shipped as the package ``crane_mj.models``."""
@@ -54,48 +55,49 @@ def check_segments(segments: int) -> None:
                          "of each quarter-span gauge)")
 
 
-def _held_qpos(model: mujoco.MjModel, elongation_m: float, tension_n: float) -> np.ndarray:
-    """Static held configuration (qpos) under the cord tension ``tension_n`` [N].
+def _held_qpos(model: mujoco.MjModel, rig: RigParams, elongation_m: float,
+               tension_n: float) -> np.ndarray:
+    """Static held configuration (qpos) of ``rig`` under the cord tension ``tension_n`` [N].
 
     The chain's exact statics under the trolley's weight plus the tension, the
     wheel pressed in by its load over the contact stiffness, and the weight
-    ``elongation_m`` [m] below its unloaded cord position. The chain is the
-    model's (its ``segments`` numeric), with the EI identified for it.
+    ``elongation_m`` [m] below its unloaded cord position. EI is the one
+    identified for the rig's chain.
     """
-    n = int(model.numeric("segments").data[0])
-    load = identify.held_point_load_N(tension_n)
-    statics = identify.chain_statics(identify.identified(n).EI_N_m2, load, n)
+    load = identify.held_point_load_N(tension_n, rig)
+    statics = identify.chain_statics(identify.identified(rig).EI_N_m2, load, rig)
     qpos = np.zeros(model.nq)
     for i, angle in enumerate(statics.hinge_angles):
         name = "pin" if i == 0 else f"bend_{i}"
         qpos[model.joint(name).qposadr[0]] = angle
-    qpos[model.joint("roller_x").qposadr[0]] = statics.nodes_x[-1] - P.SPAN_M
-    trolley = -statics.midspan_deflection_m - load / P.CONTACT_STIFFNESS_N_M
+    qpos[model.joint("roller_x").qposadr[0]] = statics.nodes_x[-1] - rig.span_m
+    trolley = -statics.midspan_deflection_m - load / rig.contact_stiffness_N_m
     qpos[model.joint("trolley_z").qposadr[0]] = trolley
     qpos[model.joint("weight_z").qposadr[0]] = trolley - elongation_m
     return qpos
 
 
-def _keyframes_xml(model: mujoco.MjModel) -> str:
-    """The ``<keyframe>`` text: the held and the hanging states, for either cord.
+def _keyframes_xml(model: mujoco.MjModel, rig: RigParams) -> str:
+    """The ``<keyframe>`` text of ``rig``: the held and the hanging states, for either cord.
 
     Held: the paper's initial conditions (hook on); hanging: hook off, static.
     """
-    law_tension = identify.identified().held_cord_tension_N
-    weight_n = P.WEIGHT_MASS_KG * P.GRAVITY_M_S2
+    law_tension = identify.identified(rig).held_cord_tension_N
+    weight_n = rig.weight_mass_kg * rig.gravity_m_s2
+    hanging = identify.free_hanging_cord_elongation_m(rig)
     frames = {
-        "held_law": _held_qpos(model, P.HELD_CORD_ELONGATION_LAW_M, law_tension),
-        "held_linear": _held_qpos(model, P.HELD_CORD_ELONGATION_LINEAR_M, law_tension),
-        "hanging_law": _held_qpos(model, identify.free_hanging_cord_elongation_m(), weight_n),
-        "hanging_linear": _held_qpos(model, weight_n / P.CORD_LINEAR_N_M, weight_n),
+        "held_law": _held_qpos(model, rig, rig.held_cord_elongation_law_m, law_tension),
+        "held_linear": _held_qpos(model, rig, rig.held_cord_elongation_linear_m, law_tension),
+        "hanging_law": _held_qpos(model, rig, hanging, weight_n),
+        "hanging_linear": _held_qpos(model, rig, weight_n / rig.cord_linear_N_m, weight_n),
     }
     law = " and ".join(v for v in variants.VARIANTS if variants.get(v).cord_law)
     linear = " and ".join(v for v in variants.VARIANTS if not variants.get(v).cord_law)
     notes = {
         "held_law": f"held (hook on), static: the cord law at "
-        f"{P.HELD_CORD_ELONGATION_LAW_M * 1e3:g} mm of cord; the {law} variants start here",
+        f"{rig.held_cord_elongation_law_m * 1e3:g} mm of cord; the {law} variants start here",
         "held_linear": f"held: the same bridge and trolley, the weight at "
-        f"{P.HELD_CORD_ELONGATION_LINEAR_M * 1e3:g} mm of cord; the {linear} variants start "
+        f"{rig.held_cord_elongation_linear_m * 1e3:g} mm of cord; the {linear} variants start "
         "here (the paper's initial state, not static)",
         "hanging_law": "hook off, static under the weight, cord law: the rest before a shake",
         "hanging_linear": "hook off, static under the weight, linear cord: the rest before a shake",
@@ -110,15 +112,14 @@ def _keyframes_xml(model: mujoco.MjModel) -> str:
     return "\n".join(lines)
 
 
-def _row_slope(model: mujoco.MjModel, row_type: int, eq_active: bool) -> float:
-    """Force per unit penetration [N/m] of the one row of ``row_type`` in the held state.
+def _row_slope(model: mujoco.MjModel, rig: RigParams, row_type: int, eq_active: bool) -> float:
+    """Force per unit penetration [N/m] of the one row of ``row_type`` in ``rig``'s held state.
 
     Evaluated at two wheel positions 1 um apart.
     """
     data = mujoco.MjData(model)
-    held = _held_qpos(
-        model, P.HELD_CORD_ELONGATION_LAW_M, identify.identified().held_cord_tension_N
-    )
+    held = _held_qpos(model, rig, rig.held_cord_elongation_law_m,
+                      identify.identified(rig).held_cord_tension_N)
     trolley = model.joint("trolley_z").qposadr[0]
     bilateral = model.equality("bilateral_contact").id
     forces = []
@@ -138,7 +139,7 @@ def _row_slope(model: mujoco.MjModel, row_type: int, eq_active: bool) -> float:
 
 
 def calibrated_solrefs(
-    segments: int = P.SEGMENTS,
+    rig: RigParams = PAPER,
 ) -> tuple[tuple[float, float], tuple[float, float]]:
     """Direct-form solrefs (-k, -b) of the trolley contact and the bilateral contact giving C2.
 
@@ -150,14 +151,16 @@ def calibrated_solrefs(
     unit k, and k = C2 / slope (the force law is linear in k). Neither row
     carries damping of its own: the paper's mu acts in parallel, through the
     ``trolley_bridge`` tendon. ``tests/test_rig.py`` measures the resulting
-    stiffness of both in a static equilibrium. ``segments``: the bridge's.
+    stiffness of both in a static equilibrium. ``rig``: whose C2 and chain.
     """
     provisional = callback.compile_xml(
-        mjcf_text.rig_xml((-1.0, 0.0), (-1.0, 0.0), impact_solref(), "", segments))
-    contact = _row_slope(provisional, mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS, False)
+        mjcf_text.rig_xml((-1.0, 0.0), (-1.0, 0.0), impact_solref(rig), "", rig))
+    contact = _row_slope(provisional, rig, mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS,
+                         False)
     provisional.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    bilateral = _row_slope(provisional, mujoco.mjtConstraint.mjCNSTR_EQUALITY, True)
-    return (-P.CONTACT_STIFFNESS_N_M / contact, 0.0), (-P.CONTACT_STIFFNESS_N_M / bilateral, 0.0)
+    bilateral = _row_slope(provisional, rig, mujoco.mjtConstraint.mjCNSTR_EQUALITY, True)
+    c2 = rig.contact_stiffness_N_m
+    return (-c2 / contact, 0.0), (-c2 / bilateral, 0.0)
 
 
 def _push_end(zeta: float) -> float:
@@ -177,66 +180,67 @@ def _restitution(zeta: float) -> float:
     return math.exp(-zeta * phase / s) * (zeta / s * math.sin(phase) - math.cos(phase))
 
 
-def impact_solref(timestep_s: float = P.TIMESTEP_S) -> tuple[float, float]:
+def impact_solref(rig: RigParams = PAPER) -> tuple[float, float]:
     """Direct-form solref (-k, -b) of the weight's strikes, per unit effective mass.
 
     The target strike is a spring-damper (k = omega^2, b = 2 zeta omega) that
     only pushes, as a contact does: it lets go where its push falls to zero,
     before the penetration does. zeta is the damping ratio at which that
-    release speed over the approach speed is ``params.WEIGHT_IMPACT_RESTITUTION``
-    (bisection: it falls monotonically from 1 at zeta = 0), omega the natural
-    frequency at which the push lasts ``params.WEIGHT_IMPACT_DURATION_S``.
+    release speed over the approach speed is the rig's
+    ``weight_impact_restitution`` (bisection: it falls monotonically from 1 at
+    zeta = 0), omega the natural frequency at which the push lasts its
+    ``weight_impact_duration_s``.
     MuJoCo's discrete step treats a constraint row implicitly (backward Euler),
     which would damp a strike of a few steps numerically; so the solref is
-    the one whose backward-Euler step of ``timestep_s`` [s] reproduces the
+    the one whose backward-Euler step of the rig's timestep [s] reproduces the
     target's exact motion over that step: eigenvalue (1 - exp(-mu h)) / h for
     the target's eigenvalue mu. ``tests/test_impacts.py`` measures the result.
     """
     lo, hi = 0.0, 0.99
-    if not _restitution(hi) < P.WEIGHT_IMPACT_RESTITUTION < 1.0:
-        raise ValueError(f"restitution {P.WEIGHT_IMPACT_RESTITUTION} outside "
+    restitution, timestep_s = rig.weight_impact_restitution, rig.timestep_s
+    if not _restitution(hi) < restitution < 1.0:
+        raise CraneError(f"weight_impact_restitution = {restitution:g}: outside "
                          f"({_restitution(hi):.3f}, 1) of a pushing spring-damper")
     while hi - lo > 1e-13:
         mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if _restitution(mid) > P.WEIGHT_IMPACT_RESTITUTION else (lo, mid)
+        lo, hi = (mid, hi) if _restitution(mid) > restitution else (lo, mid)
     zeta = (lo + hi) / 2
-    damped = _push_end(zeta) / P.WEIGHT_IMPACT_DURATION_S  # omega_d [rad/s]
+    damped = _push_end(zeta) / rig.weight_impact_duration_s  # omega_d [rad/s]
     mu = complex(-zeta * damped / math.sqrt(1.0 - zeta * zeta), damped)
     stepped = (1.0 - cmath.exp(-mu * timestep_s)) / timestep_s
     if stepped.real >= 0.0:  # the step's own dissipation exceeds what the restitution allows
-        raise ValueError(
-            f"a strike of {P.WEIGHT_IMPACT_DURATION_S * 1e3:g} ms with restitution "
-            f"{P.WEIGHT_IMPACT_RESTITUTION:g} cannot be represented at a {timestep_s * 1e3:g} ms "
+        raise CraneError(
+            f"weight_impact_duration_s: a strike of {rig.weight_impact_duration_s * 1e3:g} ms "
+            f"with restitution {restitution:g} cannot be represented at a {timestep_s * 1e3:g} ms "
             "step (backward Euler dissipates more); lengthen the strike or shorten the step"
         )
     return -abs(stepped) ** 2, 2.0 * stepped.real
 
 
-def build_xml(segments: int = P.SEGMENTS) -> str:
-    """The complete MJCF text of the rig, its bridge a chain of ``segments`` segments.
+def build_xml(rig: RigParams = PAPER) -> str:
+    """The complete MJCF text of ``rig``, its bridge a chain of ``rig.segments`` segments.
 
     EI, the contact's solrefs and the keyframes are each computed for that chain.
     """
-    check_segments(segments)
-    contact, bilateral = calibrated_solrefs(segments)
-    impact = impact_solref()
-    without_keys = callback.compile_xml(
-        mjcf_text.rig_xml(contact, bilateral, impact, "", segments))
-    return mjcf_text.rig_xml(contact, bilateral, impact, _keyframes_xml(without_keys), segments)
+    check_segments(rig.segments)
+    contact, bilateral = calibrated_solrefs(rig)
+    impact = impact_solref(rig)
+    without_keys = callback.compile_xml(mjcf_text.rig_xml(contact, bilateral, impact, "", rig))
+    return mjcf_text.rig_xml(contact, bilateral, impact, _keyframes_xml(without_keys, rig), rig)
 
 
-def build(segments: int = P.SEGMENTS) -> dict[Path, str]:
-    """The text of every model file, by its path in ``models/``: the rig and its scene."""
-    return {RIG_PATH: build_xml(segments), SCENE_PATH: mjcf_text.scene_xml(RIG_PATH.name)}
+def build(rig: RigParams = PAPER) -> dict[Path, str]:
+    """The text of every model file of ``rig``, by its path in ``models/``: rig and scene."""
+    return {RIG_PATH: build_xml(rig), SCENE_PATH: mjcf_text.scene_xml(RIG_PATH.name, rig)}
 
 
-def write(directory: Path, segments: int = P.SEGMENTS) -> Path:
-    """Write the rig and its scene of ``segments`` segments into ``directory``; the scene's path.
+def write(directory: Path, rig: RigParams = PAPER) -> Path:
+    """Write the model files of ``rig`` into ``directory``; the scene's path.
 
     The files keep their names (the scene includes the rig by name), so a
     directory holds one rig; ``crane_mj.rig.compiled.make_rig`` loads the scene.
     """
-    files = build(segments)
+    files = build(rig)
     for path, text in files.items():
         (directory / path.name).write_text(text)
     return directory / SCENE_PATH.name

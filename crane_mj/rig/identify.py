@@ -23,7 +23,7 @@ from functools import cache
 import numpy as np
 
 from crane_mj.rig import cordlaw
-from crane_mj.rig import params as P
+from crane_mj.rig.rigparams import PAPER, RigParams
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ class ChainStatics:
 def chain_statics(
     EI: float,
     point_load_N: float,
-    segments: int | None = None,
+    rig: RigParams = PAPER,
     self_weight: bool = True,
     tol: float = 1e-13,
 ) -> ChainStatics:
@@ -59,21 +59,22 @@ def chain_statics(
     Joints between segments are rotational springs k = EI / l; the pin carries
     no moment; the roller lets the far end slide along x, so the reactions are
     vertical. Loads: ``point_load_N`` downward at the middle segment's centre,
-    and the bridge's weight at each segment's centre if ``self_weight``.
-    Solved by fixed-point iteration on the deformed load positions.
+    and the bridge's weight at each segment's centre if ``self_weight``; the
+    chain, span and masses are ``rig``'s. Solved by fixed-point iteration on the
+    deformed load positions.
     """
-    n = segments or P.SEGMENTS
-    length = P.SPAN_M / n
+    n = rig.segments
+    length = rig.span_m / n
     k = EI / length
     # the segments' weights at their centres, and the point load at x = L/2 in the
     # world: the trolley is held there by the guide ropes while the bridge's
     # midspan shifts a few mm towards the pin as it bends
-    loads = np.append(np.full(n, P.BRIDGE_MASS_KG * P.GRAVITY_M_S2 / n if self_weight else 0.0),
+    loads = np.append(np.full(n, rig.bridge_mass_kg * rig.gravity_m_s2 / n if self_weight else 0.0),
                       point_load_N)
     phi = np.zeros(n)
     for _ in range(200):
         nodes_x = np.concatenate([[0.0], np.cumsum(length * np.cos(phi))])
-        centres_x = np.append(0.5 * (nodes_x[:-1] + nodes_x[1:]), P.SPAN_M / 2)
+        centres_x = np.append(0.5 * (nodes_x[:-1] + nodes_x[1:]), rig.span_m / 2)
         span = nodes_x[-1]
         reaction_a = float(np.sum(loads * (span - centres_x)) / span)
         xj = nodes_x[1:-1]
@@ -106,68 +107,89 @@ def chain_statics(
     return ChainStatics(phi, nodes_x, nodes_z, float(deflection))
 
 
-def _law_tension_N(elongation_m: float) -> float:
+def _law_tension_N(elongation_m: float, rig: RigParams) -> float:
     """Tension [N] of the rig's cord law (Eq. 1, slack below zero) at elongation [m]."""
-    return float(cordlaw.CordLaw.from_params().tension_array(elongation_m, cordlaw.Mode.LAW_SLACK))
+    law = cordlaw.CordLaw.from_params(rig)
+    return float(law.tension_array(elongation_m, cordlaw.Mode.LAW_SLACK))
 
 
-def held_point_load_N(cord_tension_N: float) -> float:
+def held_point_load_N(cord_tension_N: float, rig: RigParams = PAPER) -> float:
     """Downward load on the bridge at midspan: trolley weight plus cord tension [N]."""
-    return P.TROLLEY_MASS_KG * P.GRAVITY_M_S2 + cord_tension_N
+    return rig.trolley_mass_kg * rig.gravity_m_s2 + cord_tension_N
 
 
-def beam_theory_EI() -> float:
+def beam_theory_EI(rig: RigParams = PAPER) -> float:
     """EI [N m^2] from linear Euler-Bernoulli theory of the held state.
 
     Midspan deflection P L^3/(48 EI) + 5 w L^4/(384 EI). The starting guess of the
     exact identification, and the comparison for its geometric nonlinearity.
     """
-    load = held_point_load_N(_law_tension_N(P.HELD_CORD_ELONGATION_LAW_M))
-    weight = P.BRIDGE_MASS_KG * P.GRAVITY_M_S2
-    return P.SPAN_M**3 * (load / 48.0 + 5.0 * weight / 384.0) / P.HELD_BRIDGE_DEFLECTION_M
+    load = held_point_load_N(_law_tension_N(rig.held_cord_elongation_law_m, rig), rig)
+    weight = rig.bridge_mass_kg * rig.gravity_m_s2
+    deflection = _required(rig.held_bridge_deflection_m)
+    return rig.span_m**3 * (load / 48.0 + 5.0 * weight / 384.0) / deflection
+
+
+def _required(deflection_m: float | None) -> float:
+    if deflection_m is None:
+        raise ValueError("the rig gives EI, not the held deflection to identify it from")
+    return deflection_m
 
 
 @dataclass(frozen=True)
 class Identified:
-    """Identified bridge parameters (SI)."""
+    """Identified bridge parameters (SI).
+
+    ``held_bridge_deflection_m``: the held state's midspan deflection, the
+    rig's own or, for a rig that gives EI, the chain's statics under it.
+    """
 
     EI_N_m2: float
     c1_N_m: float
     m1_kg: float
     held_cord_tension_N: float
+    held_bridge_deflection_m: float
 
 
 @cache
-def identified(segments: int | None = None) -> Identified:
-    """Identify EI so that the chain's held state deflects exactly 69.3 mm."""
-    tension = _law_tension_N(P.HELD_CORD_ELONGATION_LAW_M)
-    load = held_point_load_N(tension)
-    EI = beam_theory_EI()
-    for _ in range(100):
-        deflection = chain_statics(EI, load, segments or P.SEGMENTS).midspan_deflection_m
-        ratio = deflection / P.HELD_BRIDGE_DEFLECTION_M
-        EI *= ratio
-        if abs(ratio - 1.0) < 1e-12:
-            break
+def identified(rig: RigParams = PAPER) -> Identified:
+    """Identify EI so that ``rig``'s chain in the held state deflects as measured (69.3 mm).
+
+    A rig that gives EI itself keeps it, and its held deflection is the
+    chain's under it.
+    """
+    tension = _law_tension_N(rig.held_cord_elongation_law_m, rig)
+    load = held_point_load_N(tension, rig)
+    if rig.EI_N_m2 is not None:
+        EI = rig.EI_N_m2
+        held = chain_statics(EI, load, rig).midspan_deflection_m
     else:
-        raise RuntimeError("EI identification did not converge")
-    c1 = 48.0 * EI / P.SPAN_M**3
-    m1 = 17.0 / 35.0 * P.BRIDGE_MASS_KG
-    return Identified(EI, c1, m1, tension)
+        held = _required(rig.held_bridge_deflection_m)
+        EI = beam_theory_EI(rig)
+        for _ in range(100):
+            ratio = chain_statics(EI, load, rig).midspan_deflection_m / held
+            EI *= ratio
+            if abs(ratio - 1.0) < 1e-12:
+                break
+        else:
+            raise RuntimeError("EI identification did not converge")
+    c1 = 48.0 * EI / rig.span_m**3
+    m1 = 17.0 / 35.0 * rig.bridge_mass_kg
+    return Identified(EI, c1, m1, tension, held)
 
 
-def first_bending_frequency_hz(EI: float) -> float:
-    """First bending frequency of the bare simply supported beam [Hz].
+def first_bending_frequency_hz(EI: float, rig: RigParams = PAPER) -> float:
+    """First bending frequency of ``rig``'s bare simply supported beam [Hz].
 
     (pi^2/L^2) sqrt(EI/(rho A)) / (2 pi).
     """
-    rho_a = P.BRIDGE_MASS_KG / P.SPAN_M
-    return math.pi / (2.0 * P.SPAN_M**2) * math.sqrt(EI / rho_a)
+    rho_a = rig.bridge_mass_kg / rig.span_m
+    return math.pi / (2.0 * rig.span_m**2) * math.sqrt(EI / rho_a)
 
 
-def free_hanging_cord_elongation_m() -> float:
+def free_hanging_cord_elongation_m(rig: RigParams = PAPER) -> float:
     """Static cord elongation with the hook off: tension equals the weight's weight [m]."""
     from scipy.optimize import brentq
 
-    target = P.WEIGHT_MASS_KG * P.GRAVITY_M_S2
-    return float(brentq(lambda x: _law_tension_N(x) - target, 1e-9, 1.0, xtol=1e-15))
+    target = rig.weight_mass_kg * rig.gravity_m_s2
+    return float(brentq(lambda x: _law_tension_N(x, rig) - target, 1e-9, 1.0, xtol=1e-15))

@@ -9,7 +9,7 @@ every MJCF text. ``docs/model.md`` describes the geometry.
 
 from __future__ import annotations
 
-from crane_mj.rig import params as P
+from crane_mj.rig.rigparams import RigParams
 
 CORD_OFFSET_Y_M = 0.045
 """The cord and the weight hang beside the bar, offset across the rig's plane [m]:
@@ -64,9 +64,10 @@ def impact_solimp() -> str:
     return vec(IMPACT_IMPEDANCE, IMPACT_IMPEDANCE, 0.001, 0.5, 2)
 
 
-def _chain_xml(n: int) -> str:
-    """The bridge: ``n`` nested segment bodies, each hinged on the last, ``seg_0`` on the pin."""
-    seg = P.SPAN_M / n
+def _chain_xml(rig: RigParams) -> str:
+    """The bridge: the rig's segments as nested bodies, each on the last, seg_0 on a pin."""
+    n = rig.segments
+    seg = rig.span_m / n
     bodies: list[str] = []
     for i in range(n):
         pad = "  " * (i + 2)
@@ -87,7 +88,7 @@ def _chain_xml(n: int) -> str:
             lines += [
                 f'{pad}  <site name="midspan_site" pos="{centre}" size="0.004"/>',
                 f'{pad}  <site name="midspan_top_site"'
-                f' pos="{vec(seg / 2, 0, P.SECTION_HEIGHT_M / 2)}" size="0.002"/>',
+                f' pos="{vec(seg / 2, 0, rig.section_height_m / 2)}" size="0.002"/>',
             ]
         if i == n - 1:
             lines.append(f'{pad}  <site name="roller_end_site" pos="{vec(seg, 0, 0)}"'
@@ -97,54 +98,55 @@ def _chain_xml(n: int) -> str:
     return "\n".join(bodies) + "\n" + closing
 
 
-def _ropes_xml(crossbar_z: float) -> str:
+def _ropes_xml(crossbar_z: float, rig: RigParams) -> str:
     """The guide ropes (visual), floor to top, and their crossbar centred at ``crossbar_z`` [m]."""
-    xs = (P.SPAN_M / 2 - ROPE_OFFSET_X_M, P.SPAN_M / 2 + ROPE_OFFSET_X_M)
+    xs = (rig.span_m / 2 - ROPE_OFFSET_X_M, rig.span_m / 2 + ROPE_OFFSET_X_M)
     y = ROPE_OFFSET_Y_M
     ropes = [
         f'    <geom name="guide_rope_{j}_visual" class="visual" type="cylinder" size="0.0015"\n'
-        f'          fromto="{vec(x, y, P.FLOOR_Z_M)} {vec(x, y, P.GUIDE_ROPE_TOP_Z_M)}"'
+        f'          fromto="{vec(x, y, rig.floor_z_m)} {vec(x, y, rig.guide_rope_top_z_m)}"'
         ' material="rope"/>'
         for j, x in enumerate(xs)
     ]
     crossbar = (f'    <geom name="guide_crossbar_visual" class="visual" type="box"'
-                f' pos="{vec(P.SPAN_M / 2, y, crossbar_z)}"\n'
+                f' pos="{vec(rig.span_m / 2, y, crossbar_z)}"\n'
                 f'          size="{vec(ROPE_OFFSET_X_M + 0.01, CROSSBAR_HALF_M, CROSSBAR_HALF_M)}"'
                 ' material="dark_steel"/>')
     return "\n".join([*ropes, crossbar])
 
 
-def worldbody_xml(impact_solref: tuple[float, float], segments: int) -> str:
-    """The ``<worldbody>`` text of a bridge of ``segments`` segments.
+def worldbody_xml(impact_solref: tuple[float, float], rig: RigParams) -> str:
+    """The ``<worldbody>`` text of ``rig``.
 
     ``impact_solref``: the direct solref of the trolley's stop.
     """
-    half_h = P.SECTION_HEIGHT_M / 2
-    r = P.WHEEL_RADIUS_M
+    half_h = rig.section_height_m / 2
+    r = rig.wheel_radius_m
     top = half_h + r  # trolley origin (wheel centre) in the unloaded configuration
     ys = CORD_OFFSET_Y_M
     weight_half = WEIGHT_HALF_HEIGHT_M
-    weight_top_z = top - P.CORD_REST_LENGTH_M  # the cord's top end is the trolley's origin
+    weight_top_z = top - rig.cord_rest_length_m  # the cord's top end is the trolley's origin
     frame_top = top + FRAME_Z_M + FRAME_HALF_SIZE_M[2]  # the trolley frame's top, unloaded
-    crossbar_z = P.GUIDE_ROPE_TOP_Z_M - CROSSBAR_HALF_M  # the crossbar's centre
+    crossbar_z = rig.guide_rope_top_z_m - CROSSBAR_HALF_M  # the crossbar's centre
     # trolley_z's travel: up to the frame's top meeting the crossbar's underside;
     # down to the wheel at the floor, never reached (the bridge holds it)
-    trolley_range = vec(P.FLOOR_Z_M - top, crossbar_z - CROSSBAR_HALF_M - frame_top)
+    trolley_range = vec(rig.floor_z_m - top, crossbar_z - CROSSBAR_HALF_M - frame_top)
     frame = f'pos="{vec(0, 0, FRAME_Z_M)}" size="{vec(*FRAME_HALF_SIZE_M)}"'
     hanger = f'pos="{vec(0, ys, HANGER_HALF_SIZE_M[2])}" size="{vec(*HANGER_HALF_SIZE_M)}"'
     weight_size = vec(WEIGHT_RADIUS_M, weight_half)
     impact_site = vec(WEIGHT_RADIUS_M + 0.002, WEIGHT_RADIUS_M + 0.002, weight_half + 0.002)
-    foundation = (f'pos="{vec(P.SPAN_M / 2, ys, P.FLOOR_Z_M + FOUNDATION_HALF_SIZE_M[2])}" '
+    foundation = (f'pos="{vec(rig.span_m / 2, ys, rig.floor_z_m + FOUNDATION_HALF_SIZE_M[2])}" '
                   f'size="{vec(*FOUNDATION_HALF_SIZE_M)}"')
-    pin_half = (-P.FLOOR_Z_M - half_h) / 2  # the supports' half heights, floor to bar
+    pin_half = (-rig.floor_z_m - half_h) / 2  # the supports' half heights, floor to bar
     roller_half = pin_half - 0.01
+    roller_pos = vec(rig.span_m, 0, rig.floor_z_m + roller_half)
     return f"""  <worldbody>
     <geom name="pin_support_visual" class="visual" type="box" pos="{vec(0, 0, -half_h - pin_half)}"
           size="{vec(0.02, 0.03, pin_half)}" material="dark_steel"/>
     <geom name="roller_support_visual" class="visual" type="box"
-          pos="{vec(P.SPAN_M, 0, P.FLOOR_Z_M + roller_half)}" size="{vec(0.02, 0.03, roller_half)}"
+          pos="{roller_pos}" size="{vec(0.02, 0.03, roller_half)}"
           material="dark_steel"/>
-{_ropes_xml(crossbar_z)}
+{_ropes_xml(crossbar_z, rig)}
     <!-- the foundation plate on the floor, under the weight: the hook's thread is
          tied to it, and the weight strikes it if it falls that far -->
     <geom name="foundation_collision" class="collision" type="box"
@@ -152,23 +154,23 @@ def worldbody_xml(impact_solref: tuple[float, float], segments: int) -> str:
     <geom name="foundation_visual" class="visual" type="box"
           {foundation} material="dark_steel"/>
     <!-- the ground end of the damper_ground tendon, {num(DAMPER_LEVER_M)} m below midspan -->
-    <site name="ground_anchor_site" pos="{vec(P.SPAN_M / 2, 0, -DAMPER_LEVER_M)}" size="0.003"/>
-{_chain_xml(segments)}
-    <body name="roller" pos="{vec(P.SPAN_M, 0, 0)}">
+    <site name="ground_anchor_site" pos="{vec(rig.span_m / 2, 0, -DAMPER_LEVER_M)}" size="0.003"/>
+{_chain_xml(rig)}
+    <body name="roller" pos="{vec(rig.span_m, 0, 0)}">
       <joint name="roller_x" type="slide" axis="1 0 0"/>
       <!-- the roller carriage: its mass is this geom's -->
       <geom name="roller_visual" class="visual" type="cylinder" size="{vec(0.01, 0.02)}"
             euler="1.5708 0 0" pos="{vec(0, 0, -half_h - 0.01)}" mass="{num(ROLLER_MASS_KG)}"
             material="dark_steel"/>
     </body>
-    <body name="trolley" pos="{vec(P.SPAN_M / 2, 0, top)}">
+    <body name="trolley" pos="{vec(rig.span_m / 2, 0, top)}">
       <!-- its range stops the frame's top at the guide ropes' crossbar (a limit
            adds a constraint row only when reached), struck like the weight's
            strikes; the bridge bounds it from below -->
       <joint name="trolley_z" type="slide" axis="0 0 1" range="{trolley_range}"
              solreflimit="{vec(*impact_solref)}" solimplimit="{impact_solimp()}"/>
       <!-- slide joints only: the rotational inertia is never used -->
-      <inertial pos="0 0 0.02" mass="{num(P.TROLLEY_MASS_KG)}" diaginertia="0.002 0.002 0.002"/>
+      <inertial pos="0 0 0.02" mass="{num(rig.trolley_mass_kg)}" diaginertia="0.002 0.002 0.002"/>
       <geom name="wheel_collision" class="collision" type="sphere" size="{num(r)}"/>
       <geom name="wheel_visual" class="visual" type="sphere" size="{num(r)}" material="rubber"/>
       <!-- the frame, massless: the weight strikes it when it swings past the hanger -->
@@ -191,10 +193,10 @@ def worldbody_xml(impact_solref: tuple[float, float], segments: int) -> str:
       <!-- the top end of the trolley_bridge tendon, {num(CONTACT_LEVER_M)} m above the wheel -->
       <site name="lever_top_site" pos="{vec(0, 0, CONTACT_LEVER_M)}" size="0.003"/>
     </body>
-    <body name="weight" pos="{vec(P.SPAN_M / 2, ys, weight_top_z - weight_half)}">
+    <body name="weight" pos="{vec(rig.span_m / 2, ys, weight_top_z - weight_half)}">
       <joint name="weight_x" type="slide" axis="1 0 0"/>
       <joint name="weight_z" type="slide" axis="0 0 1"/>
-      <inertial pos="0 0 0" mass="{num(P.WEIGHT_MASS_KG)}" diaginertia="0.003 0.003 0.003"/>
+      <inertial pos="0 0 0" mass="{num(rig.weight_mass_kg)}" diaginertia="0.003 0.003 0.003"/>
       <geom name="weight_collision" class="collision" type="cylinder" size="{weight_size}"/>
       <geom name="weight_visual" class="visual" type="cylinder" size="{weight_size}"
             material="weight_paint"/>

@@ -8,8 +8,9 @@ itself is described in ``docs/model.md``.
 
 from __future__ import annotations
 
-from crane_mj.rig import cordlaw, identify, variants
-from crane_mj.rig import params as P
+import textwrap
+
+from crane_mj.rig import cordlaw, identify, rigparams, variants
 from crane_mj.rig.mjcf_bodies import (
     CONTACT_LEVER_M,
     DAMPER_LEVER_M,
@@ -19,6 +20,7 @@ from crane_mj.rig.mjcf_bodies import (
     vec,
     worldbody_xml,
 )
+from crane_mj.rig.rigparams import RigParams
 
 DISTANCE_CUTOFF_M = 1.0
 """The distance sensors' range [m]: every gap they read stays under it."""
@@ -31,14 +33,15 @@ contact is a penalty spring: static stiffness k/R exactly, and the external-forc
 leak of MuJoCo's soft constraint is of order d (0.1%)."""
 
 
-def gauge_hinges(segments: int, x_m: float) -> tuple[int, float]:
+def gauge_hinges(rig: RigParams, x_m: float) -> tuple[int, float]:
     """A strain gauge's hinges: the left-hand one's index, and the right-hand one's weight.
 
-    The gauge sits at ``x_m`` [m] on a chain of ``segments`` (hinge ``bend_j`` at
-    x = j l, l = span / segments) and reads the two hinges either side of it,
-    linearly interpolated; both must be interior (``bend_1`` ... ``bend_{segments-1}``).
+    The gauge sits at ``x_m`` [m] on ``rig``'s chain of n segments (hinge
+    ``bend_j`` at x = j l, l = span / n) and reads the two hinges either side
+    of it, linearly interpolated; both must be interior (``bend_1`` ... ``bend_{n-1}``).
     """
-    seg = P.SPAN_M / segments
+    segments = rig.segments
+    seg = rig.span_m / segments
     left = int(x_m // seg)
     if not 1 <= left <= segments - 2:
         raise ValueError(f"a gauge at x = {x_m:g} m on {segments} segments has no interior "
@@ -47,21 +50,25 @@ def gauge_hinges(segments: int, x_m: float) -> tuple[int, float]:
 
 
 def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, float],
-            impact_solref: tuple[float, float], keyframes: str, segments: int) -> str:
-    """The rig's MJCF text with these solrefs and keyframes, its bridge of ``segments`` segments.
+            impact_solref: tuple[float, float], keyframes: str, rig: RigParams) -> str:
+    """The MJCF text of ``rig`` with these solrefs and keyframes.
 
     The solrefs: the trolley contact's, the bilateral contact's, the weight's strikes'.
-    EI is the one identified for ``segments`` (:func:`crane_mj.rig.identify.identified`).
+    EI is the one identified for the rig's chain (:func:`crane_mj.rig.identify.identified`).
     """
-    n = segments
-    ident = identify.identified(n)
-    seg = P.SPAN_M / n
-    half_b, half_h = P.SECTION_WIDTH_M / 2, P.SECTION_HEIGHT_M / 2
+    n = rig.segments
+    ident = identify.identified(rig)
+    seg = rig.span_m / n
+    half_b, half_h = rig.section_width_m / 2, rig.section_height_m / 2
     mid = n // 2
+    gravity, segment_mass = num(-rig.gravity_m_s2), num(rig.bridge_mass_kg / n)
+    strike = num(rig.weight_impact_duration_s)
+    params_text = textwrap.fill(rigparams.to_text(rig), 86, subsequent_indent=" " * 16,
+                                break_on_hyphens=False, break_long_words=False)
     impact = f'solref="{vec(*impact_solref)}" solimp="{impact_solimp()}"'
     gauge_custom, gauge_lines = [], []
-    for g, x_gauge in ((1, P.SPAN_M / 4), (2, 3 * P.SPAN_M / 4)):
-        left, right = gauge_hinges(n, x_gauge)
+    for g, x_gauge in ((1, rig.span_m / 4), (2, 3 * rig.span_m / 4)):
+        left, right = gauge_hinges(rig, x_gauge)
         gauge_lines += [
             f'    <jointpos name="gauge{g}_left" joint="bend_{left}"/>',
             f'    <jointpos name="gauge{g}_right" joint="bend_{left + 1}"/>',
@@ -69,7 +76,7 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
         gauge_custom.append(f'    <numeric name="gauge{g}_weight" data="{num(right)}"/>')
     gauges = "\n".join(gauge_lines)
     # biasprm of the cord actuator: the cord law, with slack (see crane_mj.rig.cordlaw)
-    bias = vec(*cordlaw.CordLaw.from_params().biasprm(cordlaw.Mode.LAW_SLACK))
+    bias = vec(*cordlaw.CordLaw.from_params(rig).biasprm(cordlaw.Mode.LAW_SLACK))
     bilateral_variants = " and ".join(v for v in variants.VARIANTS
                                       if not variants.get(v).one_sided_contact)
     modes = ", ".join(f"{int(cordlaw.Mode.of(variants.get(v)))} {v}" for v in variants.VARIANTS)
@@ -95,7 +102,7 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
   <!-- discrete integrator: the hinge springs and every constraint row implicit;
        PGS: half the cost of a step against Newton (benchmarks/drop_speed.py);
        no autoreset: crane_mj reports a diverging run instead -->
-  <option timestep="{num(P.TIMESTEP_S)}" gravity="0 0 {num(-P.GRAVITY_M_S2)}" integrator="discrete"
+  <option timestep="{num(rig.timestep_s)}" gravity="0 0 {gravity}" integrator="discrete"
           solver="PGS" cone="pyramidal">
     <flag autoreset="disable"/>
   </option>
@@ -104,14 +111,17 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
   <size memory="1M" nuserdata="4"/>
   <!-- read by crane_mj: the chain's geometry, EI [N m^2], the cord's natural
        length [m], C2 [N/m]; gaugeN_weight: the weight of the right-hand hinge in
-       the strain gauge's interpolation between its two hinges -->
+       the strain gauge's interpolation between its two hinges; rig_params: every
+       parameter the model was generated from [SI] -->
   <custom>
+    <text name="{rigparams.MODEL_TEXT}"
+          data="{params_text}"/>
     <numeric name="segments" data="{n}"/>
     <numeric name="segment_length" data="{num(seg)}"/>
-    <numeric name="section_height" data="{num(P.SECTION_HEIGHT_M)}"/>
+    <numeric name="section_height" data="{num(rig.section_height_m)}"/>
     <numeric name="EI" data="{num(ident.EI_N_m2)}"/>
-    <numeric name="cord_rest_length" data="{num(P.CORD_REST_LENGTH_M)}"/>
-    <numeric name="contact_stiffness" data="{num(P.CONTACT_STIFFNESS_N_M)}"/>
+    <numeric name="cord_rest_length" data="{num(rig.cord_rest_length_m)}"/>
+    <numeric name="contact_stiffness" data="{num(rig.contact_stiffness_N_m)}"/>
 {chr(10).join(gauge_custom)}
   </custom>
   <asset>
@@ -138,7 +148,7 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
       <geom group="3" contype="0" conaffinity="0"/>
       <default class="segment_collision">
         <!-- the bridge's mass, shared by its segments -->
-        <geom type="box" size="{vec(seg / 2, half_b, half_h)}" mass="{num(P.BRIDGE_MASS_KG / n)}"/>
+        <geom type="box" size="{vec(seg / 2, half_b, half_h)}" mass="{segment_mass}"/>
       </default>
     </default>
     <default class="bend">
@@ -146,9 +156,9 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
       <joint type="hinge" axis="0 1 0" stiffness="{num(ident.EI_N_m2 / seg)}"/>
     </default>
   </default>
-{worldbody_xml(impact_solref, n)}
+{worldbody_xml(impact_solref, rig)}
   <contact>
-    <!-- the one-sided trolley contact, stiffness C2 = {num(P.CONTACT_STIFFNESS_N_M)} N/m.
+    <!-- the one-sided trolley contact, stiffness C2 = {num(rig.contact_stiffness_N_m)} N/m.
          solref in the direct form (-stiffness, -damping): MuJoCo scales a direct
          stiffness by the row's effective mass and impedance, so this number is C2
          per unit of the force per unit penetration that a stiffness of 1 gives,
@@ -166,7 +176,7 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
          solref in the direct form (-k, -b) per unit effective mass: a spring-damper,
          k = omega^2 and b = 2 zeta omega, that only pushes, with zeta and omega
          such that its rebound over approach speed is the restitution
-         {num(P.WEIGHT_IMPACT_RESTITUTION)} and its push lasts {num(P.WEIGHT_IMPACT_DURATION_S)} s
+         {num(rig.weight_impact_restitution)} and its push lasts {strike} s
          (generator.impact_solref). solimp: a constant impedance d = {num(IMPACT_IMPEDANCE)},
          at which MuJoCo applies a direct solref's k and b as written.
          A contact forms only on touching: none while the weight hangs free -->
@@ -196,13 +206,13 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
   </equality>
   <tendon>
     <!-- damping mu [N s/m] of the cord; its force is the cord_law actuator's -->
-    <spatial name="cord" damping="{num(P.DAMPING_KG_S)}" width="0.002" material="yarn">
+    <spatial name="cord" damping="{num(rig.damping_kg_s)}" width="0.002" material="yarn">
       <site site="cord_top_site"/>
       <site site="cord_bottom_site"/>
     </spatial>
     <!-- the damper mu from midspan to the ground: {num(DAMPER_LEVER_M)} m long, so the
          midspan's few mm of horizontal travel leave it vertical (not drawn) -->
-    <spatial name="damper_ground" damping="{num(P.DAMPING_KG_S)}" material="invisible">
+    <spatial name="damper_ground" damping="{num(rig.damping_kg_s)}" material="invisible">
       <site site="ground_anchor_site"/>
       <site site="midspan_site"/>
     </spatial>
@@ -210,7 +220,7 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
          spring): a {num(CONTACT_LEVER_M)} m lever, whose length changes by dx^2 / (2 lever)
          with the midspan's horizontal travel dx, so it reads the vertical gap only
          (not drawn) -->
-    <spatial name="trolley_bridge" damping="{num(P.DAMPING_KG_S)}" material="invisible">
+    <spatial name="trolley_bridge" damping="{num(rig.damping_kg_s)}" material="invisible">
       <site site="midspan_top_site"/>
       <site site="lever_top_site"/>
     </spatial>
@@ -262,9 +272,9 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
 """
 
 
-def scene_xml(rig_file: str) -> str:
-    """The scene's MJCF text: ``rig_file`` included, a floor, a light, the viewer's settings."""
-    centre = vec(P.SPAN_M / 2, 0, P.FLOOR_Z_M / 4)
+def scene_xml(rig_file: str, rig: RigParams) -> str:
+    """The scene's MJCF text of ``rig``: ``rig_file`` included, a floor, a light, a viewer."""
+    centre = vec(rig.span_m / 2, 0, rig.floor_z_m / 4)
     return f"""<!-- Generated by crane_mj/rig/generator.py: do not edit.
      Regenerate with: python -m crane_mj.rig.generator
 
@@ -297,13 +307,13 @@ def scene_xml(rig_file: str) -> str:
   </asset>
 
   <worldbody>
-    <light name="front" pos="{vec(P.SPAN_M / 2, -2, 2)}" dir="0 1 -1"/>
+    <light name="front" pos="{vec(rig.span_m / 2, -2, 2)}" dir="0 1 -1"/>
     <!-- scenery: the rig stands on its supports; what the weight can strike is
          the rig's foundation plate, this floor touches nothing -->
-    <geom name="floor" type="plane" pos="{vec(P.SPAN_M / 2, 0, P.FLOOR_Z_M)}" size="0 0 0.05"
+    <geom name="floor" type="plane" pos="{vec(rig.span_m / 2, 0, rig.floor_z_m)}" size="0 0 0.05"
           material="groundplane" contype="0" conaffinity="0"/>
     <!-- the side view, across the rig's plane -->
-    <camera name="side" pos="{vec(P.SPAN_M / 2, -1.9, P.FLOOR_Z_M / 4)}" xyaxes="1 0 0 0 0 1"/>
+    <camera name="side" pos="{vec(rig.span_m / 2, -1.9, rig.floor_z_m / 4)}" xyaxes="1 0 0 0 0 1"/>
   </worldbody>
 </mujoco>
 """

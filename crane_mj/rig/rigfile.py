@@ -166,9 +166,10 @@ def load(path: Path) -> RigFile:
             problems.append(f"{where(key)}: {key}: expected flat key = value lines, not a table")
         elif spec is None:
             close = difflib.get_close_matches(key, list(allowed), n=1)
-            hint = f"did you mean {close[0]} ({allowed[close[0]].unit})? " if close else ""
-            problems.append(f"{where(key)}: {key}: unknown key; {hint}"
-                            f"allowed: {', '.join(allowed)}")
+            hint = (f"did you mean {close[0]} ({allowed[close[0]].unit})? "
+                    "(`crane-mj params --toml FILE` writes every key)" if close
+                    else f"allowed: {', '.join(allowed)}")
+            problems.append(f"{where(key)}: {key}: unknown key; {hint}")
         elif (checked := _check(key, value, spec))[1] is None:
             values[key] = checked[0]
         else:

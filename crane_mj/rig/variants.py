@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from crane_mj.rig import params as P
+from crane_mj.rig.rigparams import PAPER, RigParams
 
 VARIANTS: tuple[str, ...] = ("nonlinear", "linear-geometry", "linear-stiffness", "linear")
 """Names of the paper's models 4, 2, 3 and 1, in that order."""
@@ -60,11 +60,11 @@ def get(name: str) -> Variant:
         raise ValueError(f"unknown variant {name!r}; allowed: {allowed}") from None
 
 
-def held_cord_elongation_m(variant: str | Variant) -> float:
-    """Cord elongation of the paper's held initial state for ``variant`` [m].
+def held_cord_elongation_m(variant: str | Variant, rig: RigParams = PAPER) -> float:
+    """Cord elongation of ``rig``'s held initial state for ``variant`` [m].
 
-    142.3 mm with the cord law (models 2 and 4), 118.9 mm with the linear cord
-    (models 1 and 3).
+    The paper's: 142.3 mm with the cord law (models 2 and 4), 118.9 mm with the
+    linear cord (models 1 and 3).
     """
     v = get(variant) if isinstance(variant, str) else variant
-    return P.HELD_CORD_ELONGATION_LAW_M if v.cord_law else P.HELD_CORD_ELONGATION_LINEAR_M
+    return rig.held_cord_elongation_law_m if v.cord_law else rig.held_cord_elongation_linear_m
