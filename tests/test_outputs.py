@@ -112,6 +112,20 @@ def test_a_model_missing_what_the_code_reads(kind: str, name: str, size: int, tm
     assert f"no {kind} named '{name}'" in message or "not a valid MJCF model" in message
 
 
+@pytest.mark.parametrize("text", ["", "span_m=1.52 novel_key=3"])
+def test_a_model_without_its_parameters(text: str, tmp_path: Path,
+                                        rig_files: dict[str, str]) -> None:
+    """The rig_params text gone, or naming a key no rig has: refused at load in one line."""
+    rig = rig_files[generator.RIG_PATH.name]
+    cut = re.sub(r'<text name="rig_params".*?/>', f'<text name="rig_params" data="{text}"/>'
+                 if text else "", rig, count=1, flags=re.S)
+    assert cut != rig
+    with pytest.raises(CraneError) as caught:
+        compiled.load_model(_write(tmp_path, rig_files, cut))
+    assert "not a crane rig model's parameters" in str(caught.value)
+    assert "\n" not in str(caught.value)
+
+
 @pytest.mark.parametrize("timestep,argv,needle", [
     ("-0.0002", ["drop"], "the timestep must be positive"),
     ("0.001", ["drop", "--rate", "1000"], "the paper's criteria need samples at 5000 Hz"),

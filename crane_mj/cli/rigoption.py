@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from crane_mj.common.errors import CraneError
-from crane_mj.rig import generator, registry, rigfile
+from crane_mj.rig import buildable, generator, registry, rigfile
 from crane_mj.rig.rigparams import RigParams
 
 
@@ -32,7 +32,13 @@ def loaded(args: argparse.Namespace) -> rigfile.RigFile | None:
         return None
     if getattr(args, "model", None) is not None:
         raise CraneError("--rig and --model: give one (a rig file generates its own model)")
-    return rigfile.load(args.rig)
+    rig = rigfile.load(args.rig)
+    try:
+        buildable.check(rig.params)
+    except CraneError as exc:
+        raise CraneError("\n".join(f"{args.rig}: {line}" for line in str(exc).splitlines())
+                         ) from None
+    return rig
 
 
 def scene(args: argparse.Namespace, rig: rigfile.RigFile | None) -> Path:

@@ -113,6 +113,11 @@ def _law_tension_N(elongation_m: float, rig: RigParams) -> float:
     return float(law.tension_array(elongation_m, cordlaw.Mode.LAW_SLACK))
 
 
+def held_cord_tension_N(rig: RigParams = PAPER) -> float:
+    """Cord tension of ``rig``'s held state [N]: the cord law at the held elongation."""
+    return _law_tension_N(rig.held_cord_elongation_law_m, rig)
+
+
 def held_point_load_N(cord_tension_N: float, rig: RigParams = PAPER) -> float:
     """Downward load on the bridge at midspan: trolley weight plus cord tension [N]."""
     return rig.trolley_mass_kg * rig.gravity_m_s2 + cord_tension_N
@@ -158,7 +163,7 @@ def identified(rig: RigParams = PAPER) -> Identified:
     A rig that gives EI itself keeps it, and its held deflection is the
     chain's under it.
     """
-    tension = _law_tension_N(rig.held_cord_elongation_law_m, rig)
+    tension = held_cord_tension_N(rig)
     load = held_point_load_N(tension, rig)
     if rig.EI_N_m2 is not None:
         EI = rig.EI_N_m2
