@@ -10,11 +10,11 @@ For each of the paper's four variants, the four comparison criteria
   the replica's sharp one-sided law C max(x, 0) in place of the paper's arctan
   switch (``switch="sharp"``), which separates the switch's effect from the
   distributed bridge's; and the K = 8 sharp one with EI* =
-  :func:`crane_mj.paper.modal_reference.static_EI_N_m2` (1.1 % above the identified
+  :func:`crane_mj.paper.modal_reference.static_EI_N_m2` (0.9 % above the identified
   EI, so that the beam's linear statics under the held loads is the paper's
   69.3 mm): with the cord law its start is then static, like the replica's
   chain (for the linear-cord variant it is scaled to 69.3 mm as always),
-- the MuJoCo replica (a 21-segment hinged chain, :func:`crane_mj.common.stepping.drop`),
+- the MuJoCo replica (an 11-segment hinged chain, :func:`crane_mj.common.stepping.drop`),
 
 all over 3 s from the paper's held state, sampled at params.SAMPLE_RATE_HZ;
 plus X1(0), the RMS difference between the replica's midspan history and each

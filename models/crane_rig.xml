@@ -38,19 +38,19 @@
                 cord_b_N_m=2500.0 cord_c_1_m=20.0 cord_d_m=0.082 cord_C3_N_m=870.0
                 cord_linear_N_m=680.0 switch_k_1_m=1000000.0
                 held_bridge_deflection_m=0.0693 held_cord_elongation_law_m=0.1423
-                held_cord_elongation_linear_m=0.1189 gravity_m_s2=9.81 segments=21
+                held_cord_elongation_linear_m=0.1189 gravity_m_s2=9.81 segments=11
                 section_width_m=0.01 section_height_m=0.012 timestep_s=0.0002
                 cord_rest_length_m=0.3 floor_z_m=-0.85 guide_rope_top_z_m=0.45
                 weight_impact_restitution=0.5 weight_impact_duration_s=0.002
                 guard_penetration_m=0.0075 wheel_radius_m=0.015"/>
-    <numeric name="segments" data="21"/>
-    <numeric name="segment_length" data="0.072380952381"/>
+    <numeric name="segments" data="11"/>
+    <numeric name="segment_length" data="0.138181818182"/>
     <numeric name="section_height" data="0.012"/>
-    <numeric name="EI" data="94.782622124"/>
+    <numeric name="EI" data="94.2094690925"/>
     <numeric name="cord_rest_length" data="0.3"/>
     <numeric name="contact_stiffness" data="10000000"/>
-    <numeric name="gauge1_weight" data="0.25"/>
-    <numeric name="gauge2_weight" data="0.75"/>
+    <numeric name="gauge1_weight" data="0.75"/>
+    <numeric name="gauge2_weight" data="0.25"/>
   </custom>
   <asset>
     <material name="steel" rgba="0.55 0.6 0.7 1"/>
@@ -69,19 +69,19 @@
     <default class="visual">
       <geom group="2" contype="0" conaffinity="0"/>
       <default class="segment_visual">
-        <geom type="box" size="0.0361904761905 0.005 0.006" material="steel"/>
+        <geom type="box" size="0.0690909090909 0.005 0.006" material="steel"/>
       </default>
     </default>
     <default class="collision">
       <geom group="3" contype="0" conaffinity="0"/>
       <default class="segment_collision">
         <!-- the bridge's mass, shared by its segments -->
-        <geom type="box" size="0.0361904761905 0.005 0.006" mass="0.0239523809524"/>
+        <geom type="box" size="0.0690909090909 0.005 0.006" mass="0.0457272727273"/>
       </default>
     </default>
     <default class="bend">
       <!-- EI / segment length [N m/rad]: the bending stiffness lumped in each hinge -->
-      <joint type="hinge" axis="0 1 0" stiffness="1309.49675303"/>
+      <joint type="hinge" axis="0 1 0" stiffness="681.779052643"/>
     </default>
   </default>
   <worldbody>
@@ -106,101 +106,51 @@
     <site name="ground_anchor_site" pos="0.76 0 -1" size="0.003"/>
     <body name="seg_0" pos="0 0 0">
       <joint name="pin" type="hinge" axis="0 1 0"/>
-      <geom name="seg_0_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-      <geom name="seg_0_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-      <body name="seg_1" pos="0.072380952381 0 0">
+      <geom name="seg_0_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+      <geom name="seg_0_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+      <body name="seg_1" pos="0.138181818182 0 0">
         <joint name="bend_1" class="bend"/>
-        <geom name="seg_1_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-        <geom name="seg_1_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-        <body name="seg_2" pos="0.072380952381 0 0">
+        <geom name="seg_1_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+        <geom name="seg_1_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+        <body name="seg_2" pos="0.138181818182 0 0">
           <joint name="bend_2" class="bend"/>
-          <geom name="seg_2_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-          <geom name="seg_2_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-          <body name="seg_3" pos="0.072380952381 0 0">
+          <geom name="seg_2_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+          <geom name="seg_2_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+          <body name="seg_3" pos="0.138181818182 0 0">
             <joint name="bend_3" class="bend"/>
-            <geom name="seg_3_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-            <geom name="seg_3_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-            <body name="seg_4" pos="0.072380952381 0 0">
+            <geom name="seg_3_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+            <geom name="seg_3_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+            <body name="seg_4" pos="0.138181818182 0 0">
               <joint name="bend_4" class="bend"/>
-              <geom name="seg_4_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-              <geom name="seg_4_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-              <body name="seg_5" pos="0.072380952381 0 0">
+              <geom name="seg_4_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+              <geom name="seg_4_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+              <body name="seg_5" pos="0.138181818182 0 0">
                 <joint name="bend_5" class="bend"/>
-                <geom name="seg_5_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                <geom name="seg_5_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                <body name="seg_6" pos="0.072380952381 0 0">
+                <geom name="seg_5_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+                <geom name="seg_5_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+                <site name="midspan_site" pos="0.0690909090909 0 0" size="0.004"/>
+                <site name="midspan_top_site" pos="0.0690909090909 0 0.006" size="0.002"/>
+                <body name="seg_6" pos="0.138181818182 0 0">
                   <joint name="bend_6" class="bend"/>
-                  <geom name="seg_6_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                  <geom name="seg_6_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                  <body name="seg_7" pos="0.072380952381 0 0">
+                  <geom name="seg_6_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+                  <geom name="seg_6_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+                  <body name="seg_7" pos="0.138181818182 0 0">
                     <joint name="bend_7" class="bend"/>
-                    <geom name="seg_7_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                    <geom name="seg_7_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                    <body name="seg_8" pos="0.072380952381 0 0">
+                    <geom name="seg_7_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+                    <geom name="seg_7_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+                    <body name="seg_8" pos="0.138181818182 0 0">
                       <joint name="bend_8" class="bend"/>
-                      <geom name="seg_8_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                      <geom name="seg_8_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                      <body name="seg_9" pos="0.072380952381 0 0">
+                      <geom name="seg_8_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+                      <geom name="seg_8_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+                      <body name="seg_9" pos="0.138181818182 0 0">
                         <joint name="bend_9" class="bend"/>
-                        <geom name="seg_9_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                        <geom name="seg_9_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                        <body name="seg_10" pos="0.072380952381 0 0">
+                        <geom name="seg_9_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+                        <geom name="seg_9_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+                        <body name="seg_10" pos="0.138181818182 0 0">
                           <joint name="bend_10" class="bend"/>
-                          <geom name="seg_10_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                          <geom name="seg_10_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                          <site name="midspan_site" pos="0.0361904761905 0 0" size="0.004"/>
-                          <site name="midspan_top_site" pos="0.0361904761905 0 0.006" size="0.002"/>
-                          <body name="seg_11" pos="0.072380952381 0 0">
-                            <joint name="bend_11" class="bend"/>
-                            <geom name="seg_11_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                            <geom name="seg_11_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                            <body name="seg_12" pos="0.072380952381 0 0">
-                              <joint name="bend_12" class="bend"/>
-                              <geom name="seg_12_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                              <geom name="seg_12_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                              <body name="seg_13" pos="0.072380952381 0 0">
-                                <joint name="bend_13" class="bend"/>
-                                <geom name="seg_13_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                                <geom name="seg_13_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                                <body name="seg_14" pos="0.072380952381 0 0">
-                                  <joint name="bend_14" class="bend"/>
-                                  <geom name="seg_14_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                                  <geom name="seg_14_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                                  <body name="seg_15" pos="0.072380952381 0 0">
-                                    <joint name="bend_15" class="bend"/>
-                                    <geom name="seg_15_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                                    <geom name="seg_15_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                                    <body name="seg_16" pos="0.072380952381 0 0">
-                                      <joint name="bend_16" class="bend"/>
-                                      <geom name="seg_16_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                                      <geom name="seg_16_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                                      <body name="seg_17" pos="0.072380952381 0 0">
-                                        <joint name="bend_17" class="bend"/>
-                                        <geom name="seg_17_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                                        <geom name="seg_17_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                                        <body name="seg_18" pos="0.072380952381 0 0">
-                                          <joint name="bend_18" class="bend"/>
-                                          <geom name="seg_18_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                                          <geom name="seg_18_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                                          <body name="seg_19" pos="0.072380952381 0 0">
-                                            <joint name="bend_19" class="bend"/>
-                                            <geom name="seg_19_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                                            <geom name="seg_19_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                                            <body name="seg_20" pos="0.072380952381 0 0">
-                                              <joint name="bend_20" class="bend"/>
-                                              <geom name="seg_20_collision" class="segment_collision" pos="0.0361904761905 0 0"/>
-                                              <geom name="seg_20_visual" class="segment_visual" pos="0.0361904761905 0 0"/>
-                                              <site name="roller_end_site" pos="0.072380952381 0 0" size="0.003"/>
-                                            </body>
-                                          </body>
-                                        </body>
-                                      </body>
-                                    </body>
-                                  </body>
-                                </body>
-                              </body>
-                            </body>
-                          </body>
+                          <geom name="seg_10_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
+                          <geom name="seg_10_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
+                          <site name="roller_end_site" pos="0.138181818182 0 0" size="0.003"/>
                         </body>
                       </body>
                     </body>
@@ -272,8 +222,8 @@
          solimp (dmin dmax width midpoint power): a constant impedance d = 0.001,
          so the soft contact is a penalty spring of exactly C2 and the force leak
          of MuJoCo's soft constraints is of order d -->
-    <pair name="trolley_contact" geom1="wheel_collision" geom2="seg_10_collision" condim="1"
-          solref="-89535836.0684 0"
+    <pair name="trolley_contact" geom1="wheel_collision" geom2="seg_5_collision" condim="1"
+          solref="-47957447.154 0"
           solimp="0.001 0.001 0.001 0.5 2"/>
     <!-- the weight's strikes, on the hanger (the cord at zero length), on the
          trolley's frame (the weight swung past the hanger) and on the foundation:
@@ -295,7 +245,7 @@
   <equality>
     <!-- supports' solref: time constant 0.0002 s, critically damped:
          they settle by micrometres under the held load -->
-    <connect name="roller_support" body1="seg_20" body2="roller" anchor="0.072380952381 0 0"
+    <connect name="roller_support" body1="seg_10" body2="roller" anchor="0.138181818182 0 0"
              solref="0.0002 1"/>
     <!-- the hook holds weight_z at polycoef[0]: crane_mj writes the keyframe's
          weight_z there when it holds the rig, and releases it by deactivating it -->
@@ -306,7 +256,7 @@
          touching length with the stiffness C2: solref direct, calibrated as the
          contact's; solimp as the contact's -->
     <tendon name="bilateral_contact" tendon1="trolley_bridge" polycoef="0 0 0 0 0"
-            active="false" solref="-268465409.342 0"
+            active="false" solref="-143682846.735 0"
             solimp="0.001 0.001 0.001 0.5 2"/>
   </equality>
   <tendon>
@@ -355,10 +305,10 @@
     <tendonpos name="trolley_bridge_length" tendon="trolley_bridge"/>
     <!-- the strain gauges at a quarter span from either end: the hinge rotations
          either side of each, interpolated by gaugeN_weight -->
-    <jointpos name="gauge1_left" joint="bend_5"/>
-    <jointpos name="gauge1_right" joint="bend_6"/>
-    <jointpos name="gauge2_left" joint="bend_15"/>
-    <jointpos name="gauge2_right" joint="bend_16"/>
+    <jointpos name="gauge1_left" joint="bend_2"/>
+    <jointpos name="gauge1_right" joint="bend_3"/>
+    <jointpos name="gauge2_left" joint="bend_8"/>
+    <jointpos name="gauge2_right" joint="bend_9"/>
     <!-- the normal force of the weight's strikes [N], top or bottom -->
     <touch name="weight_impact" site="weight_impact_site"/>
     <!-- signed gaps [m], negative: the depth of an interpenetration, from the
@@ -370,23 +320,23 @@
     <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"
               cutoff="1"/>
     <!-- the weight hangs clear of the bar: this gap stays wide -->
-    <distance name="gap_weight_bridge" geom1="weight_collision" geom2="seg_10_collision"
+    <distance name="gap_weight_bridge" geom1="weight_collision" geom2="seg_5_collision"
               cutoff="1"/>
-    <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_10_collision"
+    <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_5_collision"
               cutoff="1"/>
   </sensor>
   <!-- qpos in the model's joint order; sets the states crane_mj starts from -->
   <keyframe>
     <!-- held (hook on), static: the cord law at 142.3 mm of cord; the nonlinear and
          linear-geometry variants start here -->
-    <key name="held_law" qpos="0.137093508138 -0.00251703360271 -0.00502206283803 -0.00751588478453 -0.00999918696185 -0.0124725039906 -0.0149361757944 -0.0173903072816 -0.0198347295176 -0.0222689624832 -0.0246921796123 -0.0249355431805 -0.0224877836388 -0.0200290177169 -0.0175601013481 -0.0150815334732 -0.0125934926831 -0.0100958756793 -0.00758833735006 -0.00507033235823 -0.00254115822893 -0.00764794076439 -0.0693087681594 0 -0.211608768159"/>
+    <key name="held_law" qpos="0.137081102407 -0.00920749371592 -0.0183361157402 -0.0273943499227 -0.036385860592 -0.0453075255916 -0.0457588777609 -0.036746156731 -0.0276639199229 -0.0185154466979 -0.00929702873169 -0.00774024109739 -0.0693087681594 0 -0.211608768159"/>
     <!-- held: the same bridge and trolley, the weight at 118.9 mm of cord; the
          linear-stiffness and linear variants start here (the paper's initial state,
          not static) -->
-    <key name="held_linear" qpos="0.137093508138 -0.00251703360271 -0.00502206283803 -0.00751588478453 -0.00999918696185 -0.0124725039906 -0.0149361757944 -0.0173903072816 -0.0198347295176 -0.0222689624832 -0.0246921796123 -0.0249355431805 -0.0224877836388 -0.0200290177169 -0.0175601013481 -0.0150815334732 -0.0125934926831 -0.0100958756793 -0.00758833735006 -0.00507033235823 -0.00254115822893 -0.00764794076439 -0.0693087681594 0 -0.188208768159"/>
+    <key name="held_linear" qpos="0.137081102407 -0.00920749371592 -0.0183361157402 -0.0273943499227 -0.036385860592 -0.0453075255916 -0.0457588777609 -0.036746156731 -0.0276639199229 -0.0185154466979 -0.00929702873169 -0.00774024109739 -0.0693087681594 0 -0.188208768159"/>
     <!-- hook off, static under the weight, cord law: the rest before a shake -->
-    <key name="hanging_law" qpos="0.0723771930567 -0.00135277737262 -0.00269273107556 -0.00401997906857 -0.00533462047974 -0.00663672955303 -0.00792635013008 -0.00920349065047 -0.0104681196579 -0.0117201618035 -0.0129594943397 -0.0129937514679 -0.0117509852249 -0.010495509729 -0.00922744884877 -0.00794687867168 -0.00665383104629 -0.00534829761797 -0.00403023436434 -0.00269956663929 -0.00135619473819 -0.00212101068108 -0.0365191688123 0 -0.0661746860536"/>
+    <key name="hanging_law" qpos="0.0723772809195 -0.00493869733801 -0.00978839117955 -0.0145502915512 -0.0192248526392 -0.0238115329181 -0.0238751105906 -0.0192756842476 -0.0145883897066 -0.00981377479093 -0.00495138388891 -0.00214731676382 -0.0365274106752 0 -0.0661829279166"/>
     <!-- hook off, static under the weight, linear cord: the rest before a shake -->
-    <key name="hanging_linear" qpos="0.0723771930567 -0.00135277737262 -0.00269273107556 -0.00401997906857 -0.00533462047974 -0.00663672955303 -0.00792635013008 -0.00920349065047 -0.0104681196579 -0.0117201618035 -0.0129594943397 -0.0129937514679 -0.0117509852249 -0.010495509729 -0.00922744884877 -0.00794687867168 -0.00665383104629 -0.00534829761797 -0.00403023436434 -0.00269956663929 -0.00135619473819 -0.00212101068108 -0.0365191688123 0 -0.0744607864593"/>
+    <key name="hanging_linear" qpos="0.0723772809195 -0.00493869733801 -0.00978839117955 -0.0145502915512 -0.0192248526392 -0.0238115329181 -0.0238751105906 -0.0192756842476 -0.0145883897066 -0.00981377479093 -0.00495138388891 -0.00214731676382 -0.0365274106752 0 -0.0744690283223"/>
   </keyframe>
 </mujoco>

@@ -90,7 +90,7 @@ def test_chosen_chain_matches_beam_theory(bridge_model: mujoco.MjModel) -> None:
     assert abs(freq) < 0.02
 
 
-@pytest.mark.parametrize("segments", [7, 11])
+@pytest.mark.parametrize("segments", [5, 7, 9])
 def test_errors_fall_with_segments(segments: int) -> None:
     """Coarser chains are worse than the chosen one: the choice sits on a converging curve."""
     chosen_static, chosen_freq = _errors(bare_bridge())
@@ -109,9 +109,18 @@ def test_identified_EI_against_beam_theory() -> None:
     assert ident.EI_N_m2 == pytest.approx(identify.beam_theory_EI(), rel=0.015)
     assert ident.c1_N_m == pytest.approx(1300.0, rel=0.01)
     assert ident.m1_kg == pytest.approx(17 / 35 * P.BRIDGE_MASS_KG)
-    assert math.isclose(
-        identify.chain_statics(ident.EI_N_m2, identify.held_point_load_N(ident.held_cord_tension_N))
-        .midspan_deflection_m,
-        P.HELD_BRIDGE_DEFLECTION_M,
-        rel_tol=1e-9,
-    )
+    load = identify.held_point_load_N(ident.held_cord_tension_N)
+    bar = PAPER.replace(segments=identify.BAR_SEGMENTS)
+    for EI, chain in ((ident.EI_N_m2, bar), (ident.chain_EI_N_m2, PAPER)):
+        deflection = identify.chain_statics(EI, load, chain).midspan_deflection_m
+        assert math.isclose(deflection, P.HELD_BRIDGE_DEFLECTION_M, rel_tol=1e-9)
+
+
+def test_the_bars_EI_is_converged_in_the_chain() -> None:
+    """The bar's EI (the reference's c1) is the chain's of BAR_SEGMENTS: within 0.002 %
+    of twice as many (measured 0.0017 %), and the replica's chain of 11 segments needs
+    0.83 % less to hold at the same 69.3 mm (its coarse joints are stiffer in bending)."""
+    ident = identify.identified()
+    finer = identify.identified(PAPER.replace(segments=2 * identify.BAR_SEGMENTS - 1))
+    assert finer.chain_EI_N_m2 == pytest.approx(ident.EI_N_m2, rel=2e-5)
+    assert ident.chain_EI_N_m2 / ident.EI_N_m2 - 1 == pytest.approx(-0.0083, abs=0.0005)

@@ -179,15 +179,15 @@ def _criteria(effect: str, value: float) -> tuple[float, ...]:
 
 DEFAULT = ("rope_friction", 0.0)
 MEASURED = {
-    ("rope_friction", 4.0): (79.54, 17.50, 15.63, 0.1420),
-    ("cord_damping", 0.2): (76.81, 13.28, 12.18, 0.1122),
-    ("restitution", 0.3): (79.81, 21.55, 17.58, 0.1542),
-    ("support_compliance", 0.4): (80.88, 20.12, 17.49, 0.1512),
-    ("support_damping", 0.05): (76.80, 19.27, 16.32, 0.1412),
-    ("support_friction", 0.3): (80.41, 17.23, 17.48, 0.1608),
+    ("rope_friction", 4.0): (79.51, 17.56, 15.63, 0.1416),
+    ("cord_damping", 0.2): (76.79, 13.33, 12.17, 0.1128),
+    ("restitution", 0.3): (79.77, 21.71, 17.56, 0.1540),
+    ("support_compliance", 0.4): (80.83, 20.28, 17.49, 0.1508),
+    ("support_damping", 0.05): (76.77, 19.35, 16.31, 0.1408),
+    ("support_friction", 0.3): (80.38, 17.43, 17.49, 0.1604),
 }
 """Criteria measured by benchmarks/bounce_effects.py (bridge [mm], trolley and
-weight [m/s^2], first flight [s]); without effects: 79.81, 21.49, 17.51, 0.154."""
+weight [m/s^2], first flight [s]); without effects: 79.77, 21.65, 17.52, 0.154."""
 
 
 @pytest.mark.slow
@@ -228,11 +228,11 @@ def test_effect_directions() -> None:
     assert roller[3] > base[3] and roller[1] < base[1]
 
 
-MAP_FIT = (0.25 * 2.0**2.625, 0.25 * 2.0**3.5)
-"""The (c1, m1) scales (1.542, 2.828) of the least-squares fit to the paper's
-model column found by benchmarks/bounce_map.py (the coarse grid's point 11, 14
-less one fine step in c1), and its criteria."""
-MAP_FIT_CRITERIA = (72.72, 20.85, 16.25, 0.0696)
+MAP_FIT = (0.25 * 2.0**2.625, 0.25 * 2.0**3.625)
+"""The (c1, m1) scales (1.542, 3.084) of the least-squares fit to the paper's
+model column on the fine grid of benchmarks/bounce_map.py (its coarse point
+11, 14, one fine step down in c1 and up in m1), and its criteria."""
+MAP_FIT_CRITERIA = (72.27, 20.99, 16.00, 0.0646)
 
 
 @pytest.mark.slow

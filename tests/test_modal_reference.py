@@ -92,7 +92,7 @@ def test_self_weight_statics_converge() -> None:
 def test_initial_state(variant: str) -> None:
     """X1(0) = -69.3 mm exactly, X2, X3 the lumped reference's, at rest; the
     bridge in the static shape of the held loads (unscaled: its midspan is
-    static_midspan_m, measured 1.0108 (cord law) and 1.1424 (linear cord)
+    static_midspan_m, measured 1.0087 (cord law) and 1.1399 (linear cord)
     times 69.3 mm for K = 5)."""
     k = 5
     b = modal_reference.beam(k)
@@ -106,17 +106,17 @@ def test_initial_state(variant: str) -> None:
     assert raw[:k] == pytest.approx(static, rel=1e-14)
     assert np.allclose(y[:k] / raw[:k], y[0] / raw[0], rtol=1e-13)
     ratio = modal_reference.static_midspan_m(variant, k) / -P.HELD_BRIDGE_DEFLECTION_M
-    expected = 1.0108 if variants.get(variant).cord_law else 1.1424
+    expected = 1.0087 if variants.get(variant).cord_law else 1.1399
     assert ratio == pytest.approx(expected, abs=2e-4)
 
 
 def test_static_EI_starts_static_at_paper_deflection() -> None:
-    """With static_EI_N_m2 (measured 1.0110 x the identified EI for K = 8) the
+    """With static_EI_N_m2 (measured 1.0087 x the identified EI for K = 8) the
     unscaled held shape with the cord law deflects exactly 69.3 mm, so scaling
     leaves it unchanged."""
     k = 8
     ei = modal_reference.static_EI_N_m2(k)
-    assert ei / EI == pytest.approx(1.0110, abs=2e-4)
+    assert ei / EI == pytest.approx(1.0087, abs=2e-4)
     assert modal_reference.static_midspan_m("nonlinear", k, ei) == pytest.approx(
         -P.HELD_BRIDGE_DEFLECTION_M, rel=1e-13)
     raw = modal_reference.initial_state("nonlinear", k, scale_to_paper=False, EI_N_m2=ei)
@@ -199,27 +199,27 @@ def test_linear_matches_matrix_exponential() -> None:
         assert np.max(np.abs(got - exact)) <= rel * np.ptp(exact)
 
 
-K8_NONLINEAR = (79.350, 21.191, 17.569, 0.1540)
+K8_NONLINEAR = (79.318, 21.381, 17.581, 0.1532)
 """The nonlinear model's criteria with K = 8 modes (benchmarks/distributed_bridge.py;
 the same to 1e-5 over 1 s and 3 s). Measured for K = 3, 4, 5, 6, 12 over 1 s:
-bridge 79.35-79.40 mm, trolley 21.12-21.42 m/s^2, weight 17.556-17.569 m/s^2,
-bounce 0.1512-0.1546 s: from K = 3 on the trolley amplitude and the bounce
-wander by +-0.7 % and +-1.5 ms without a trend (the higher modes ring at
+bridge 79.31-79.36 mm, trolley 21.33-21.47 m/s^2, weight 17.548-17.576 m/s^2,
+bounce 0.1512-0.1542 s: from K = 3 on the trolley amplitude and the bounce
+wander by +-0.4 % and +-1.5 ms without a trend (the higher modes ring at
 every landing), the bridge and weight are converged to 0.1 %."""
 
 
 @pytest.mark.slow
 def test_nonlinear_criteria_converge_in_modes() -> None:
     """The nonlinear model's criteria for K = 1 and 2 approach the K = 8 values:
-    measured deviations from K8_NONLINEAR for K = 1 / K = 2: bridge -0.20 % /
-    +0.04 %, trolley +3.9 % / +2.1 %, weight -0.29 % / -0.12 %, bounce
-    -1.6 ms / +1.0 ms; the bounds are those plus a margin."""
+    measured deviations from K8_NONLINEAR for K = 1 / K = 2: bridge -0.21 % /
+    +0.02 %, trolley +3.7 % / +2.0 %, weight -0.44 % / -0.14 %, bounce
+    -1.0 ms / +1.6 ms; the bounds are those plus a margin."""
     c1, c2 = (_nonlinear_criteria(k) for k in (1, 2))
     k8 = dict(zip(P.CRITERIA, K8_NONLINEAR, strict=True))
     bridge, trolley, weight, bounce = P.CRITERIA
     for c, rel_bridge, rel_trolley, rel_weight, abs_bounce in (
-        (c1, 2.5e-3, 0.043, 3.5e-3, 0.002),
-        (c2, 0.6e-3, 0.024, 1.5e-3, 0.0014),
+        (c1, 2.5e-3, 0.043, 5.5e-3, 0.0015),
+        (c2, 0.6e-3, 0.024, 2.0e-3, 0.002),
     ):
         assert c[bridge] == pytest.approx(k8[bridge], rel=rel_bridge)
         assert c[trolley] == pytest.approx(k8[trolley], rel=rel_trolley)

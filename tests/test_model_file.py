@@ -7,6 +7,7 @@ from pathlib import Path
 import mujoco
 
 from crane_mj.rig import callback, generator
+from crane_mj.rig import params as P
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -68,7 +69,7 @@ def test_the_rig_file_has_what_the_weight_can_strike() -> None:
     pairs = {rig.pair(i).name: {rig.geom(rig.pair_geom1[i]).name, rig.geom(rig.pair_geom2[i]).name}
              for i in range(rig.npair)}
     assert pairs == {
-        "trolley_contact": {"wheel_collision", "seg_10_collision"},
+        "trolley_contact": {"wheel_collision", f"seg_{P.SEGMENTS // 2}_collision"},
         "weight_hanger": {"weight_collision", "hanger_collision"},
         "weight_trolley_frame": {"weight_collision", "trolley_frame_collision"},
         "weight_foundation": {"weight_collision", "foundation_collision"},

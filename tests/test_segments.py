@@ -21,7 +21,7 @@ from crane_mj.rig.rigparams import PAPER
 from crane_mj.seismic import excitation, response, sources
 
 REFERENCE = 41
-BOUND = 0.01  # measured at N = 21: 0.24 % at most (a bounce one step longer), strain 0.16 %
+BOUND = 0.01  # measured at N = 11: 0.24 % at most (a bounce one step longer), strain 0.75 %
 
 
 @pytest.mark.parametrize("segments", [3, 4, 22, 0, -5, 7.0, True])

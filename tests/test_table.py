@@ -26,14 +26,14 @@ pytestmark = pytest.mark.slow  # every test reads the whole table (about 10 s to
 
 # deviation from the experiment [%], measured: bridge, trolley, weight, bounce
 MEASURED_DEVIATION_PERCENT = {
-    ("replica", "nonlinear"): (-10.8, -3.6, -6.8, 194.0),
-    ("reference", "nonlinear"): (-7.5, 20.7, -6.9, 156.7),
-    ("replica", "linear-geometry"): (9.2, 14.2, -4.1, 96.3),
+    ("replica", "nonlinear"): (-10.8, -3.7, -6.7, 194.0),
+    ("reference", "nonlinear"): (-7.6, 21.6, -6.8, 156.3),
+    ("replica", "linear-geometry"): (9.2, 14.3, -4.1, 96.3),
     ("reference", "linear-geometry"): (10.0, 15.3, -3.1, 95.0),
-    ("replica", "linear-stiffness"): (-16.7, -10.6, -42.2, 55.7),
-    ("reference", "linear-stiffness"): (-14.2, -6.9, -42.3, 30.0),
-    ("replica", "linear"): (-13.1, -31.4, -14.3, 41.7),
-    ("reference", "linear"): (-12.3, -30.1, -13.8, 35.0),
+    ("replica", "linear-stiffness"): (-16.7, -10.5, -42.2, 55.7),
+    ("reference", "linear-stiffness"): (-14.2, -6.7, -42.3, 30.0),
+    ("replica", "linear"): (-13.1, -31.3, -14.3, 41.7),
+    ("reference", "linear"): (-12.2, -30.4, -13.7, 35.3),
 }
 TOLERANCE_POINTS = (1.0, 1.0, 1.0, 1.5)
 
@@ -55,7 +55,7 @@ def test_regression_against_published(the_table: table.Table, key: tuple[str, st
 @pytest.mark.parametrize("variant", ["linear", "linear-geometry"])
 def test_bilateral_variants_agree_across_solvers(the_table: table.Table, variant: str) -> None:
     """With the trolley held to the bridge the replica (distributed bridge) and
-    the lumped reference agree: every criterion within 5 % (measured: 4.9 % on
+    the lumped reference agree: every criterion within 5 % (measured: 4.7 % on
     the linear model's bounce, i.e. contact-tension duration; the rest under
     2 %) and the midspan history within 1.5 % RMS of its range (0.7, 0.8 %)."""
     cv = the_table.cross_validation(variant)
@@ -64,12 +64,12 @@ def test_bilateral_variants_agree_across_solvers(the_table: table.Table, variant
     assert cv["midspan_rms_fraction_first_s"] < 0.015
 
 
-@pytest.mark.parametrize("variant,rms", [("nonlinear", 0.044), ("linear-stiffness", 0.020)])
+@pytest.mark.parametrize("variant,rms", [("nonlinear", 0.046), ("linear-stiffness", 0.021)])
 def test_one_sided_variants_part_from_the_arctan_reference(the_table: table.Table, variant: str,
                                                            rms: float) -> None:
     """With a one-sided contact the replica and the paper's reference part after
-    the first landing: midspan RMS difference over the first second 4.4 % and
-    2.0 % of its range; trolley acceleration -20.1 % and -3.9 %, bounce +14.5 %
+    the first landing: midspan RMS difference over the first second 4.6 % and
+    2.1 % of its range; trolley acceleration -20.8 % and -4.1 %, bounce +14.7 %
     and +19.7 % (measured, kept visible)."""
     cv = the_table.cross_validation(variant)
     assert cv["midspan_rms_fraction_first_s"] == pytest.approx(rms, abs=0.005)

@@ -65,7 +65,7 @@ def _held_qpos(model: mujoco.MjModel, rig: RigParams, elongation_m: float,
     identified for the rig's chain.
     """
     load = identify.held_point_load_N(tension_n, rig)
-    statics = identify.chain_statics(identify.identified(rig).EI_N_m2, load, rig)
+    statics = identify.chain_statics(identify.identified(rig).chain_EI_N_m2, load, rig)
     qpos = np.zeros(model.nq)
     for i, angle in enumerate(statics.hinge_angles):
         name = "pin" if i == 0 else f"bend_{i}"

@@ -145,8 +145,13 @@ def _required(deflection_m: float | None) -> float:
 class Identified:
     """Identified bridge parameters (SI).
 
+    ``EI_N_m2``: the bar's own, identified on the converged chain of
+    :data:`BAR_SEGMENTS` (or the rig's, if it gives EI); ``c1_N_m`` = 48 EI / L^3
+    and ``m1_kg`` from it, the lumped reference's. ``chain_EI_N_m2``: the
+    replica's chain of the rig's own segments, identified to the same held
+    deflection, so that every chain holds as the bar does.
     ``held_bridge_deflection_m``: the held state's midspan deflection, the
-    rig's own or, for a rig that gives EI, the chain's statics under it.
+    rig's own or, for a rig that gives EI, the bar's statics under it.
     """
 
     EI_N_m2: float
@@ -154,33 +159,47 @@ class Identified:
     m1_kg: float
     held_cord_tension_N: float
     held_bridge_deflection_m: float
+    chain_EI_N_m2: float
+
+
+BAR_SEGMENTS = 201
+"""Segments of the chain that stands for the continuous bar when its own EI is
+identified: its EI is within 0.002 % of a chain of 401 (tests/test_beam.py), so
+the lumped reference's c1 is a property of the bar, not of the replica's chain."""
+
+
+def _chain_EI(rig: RigParams, load_N: float, held_m: float) -> float:
+    """EI [N m^2] for which ``rig``'s chain deflects ``held_m`` [m] under the held load."""
+    EI = beam_theory_EI(rig.replace(held_bridge_deflection_m=held_m))
+    for _ in range(100):
+        ratio = chain_statics(EI, load_N, rig).midspan_deflection_m / held_m
+        EI *= ratio
+        if abs(ratio - 1.0) < 1e-12:
+            return EI
+    raise RuntimeError("EI identification did not converge")
 
 
 @cache
 def identified(rig: RigParams = PAPER) -> Identified:
-    """Identify EI so that ``rig``'s chain in the held state deflects as measured (69.3 mm).
+    """Identify EI so that the bar in the held state deflects as measured (69.3 mm).
 
-    A rig that gives EI itself keeps it, and its held deflection is the
-    chain's under it.
+    The bar is the chain of :data:`BAR_SEGMENTS`; the replica's chain of the
+    rig's segments gets its own EI for the same deflection. A rig that gives EI
+    keeps it as the bar's, and its held deflection is the bar's under it.
     """
     tension = held_cord_tension_N(rig)
     load = held_point_load_N(tension, rig)
+    bar = rig.replace(segments=BAR_SEGMENTS)
     if rig.EI_N_m2 is not None:
         EI = rig.EI_N_m2
-        held = chain_statics(EI, load, rig).midspan_deflection_m
+        held = chain_statics(EI, load, bar).midspan_deflection_m
     else:
         held = _required(rig.held_bridge_deflection_m)
-        EI = beam_theory_EI(rig)
-        for _ in range(100):
-            ratio = chain_statics(EI, load, rig).midspan_deflection_m / held
-            EI *= ratio
-            if abs(ratio - 1.0) < 1e-12:
-                break
-        else:
-            raise RuntimeError("EI identification did not converge")
+        EI = _chain_EI(bar, load, held)
+    chain_EI = EI if rig.segments == BAR_SEGMENTS else _chain_EI(rig, load, held)
     c1 = 48.0 * EI / rig.span_m**3
     m1 = 17.0 / 35.0 * rig.bridge_mass_kg
-    return Identified(EI, c1, m1, tension, held)
+    return Identified(EI, c1, m1, tension, held, chain_EI)
 
 
 def first_bending_frequency_hz(EI: float, rig: RigParams = PAPER) -> float:

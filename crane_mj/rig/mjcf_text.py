@@ -119,7 +119,7 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     <numeric name="segments" data="{n}"/>
     <numeric name="segment_length" data="{num(seg)}"/>
     <numeric name="section_height" data="{num(rig.section_height_m)}"/>
-    <numeric name="EI" data="{num(ident.EI_N_m2)}"/>
+    <numeric name="EI" data="{num(ident.chain_EI_N_m2)}"/>
     <numeric name="cord_rest_length" data="{num(rig.cord_rest_length_m)}"/>
     <numeric name="contact_stiffness" data="{num(rig.contact_stiffness_N_m)}"/>
 {chr(10).join(gauge_custom)}
@@ -153,7 +153,7 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     </default>
     <default class="bend">
       <!-- EI / segment length [N m/rad]: the bending stiffness lumped in each hinge -->
-      <joint type="hinge" axis="0 1 0" stiffness="{num(ident.EI_N_m2 / seg)}"/>
+      <joint type="hinge" axis="0 1 0" stiffness="{num(ident.chain_EI_N_m2 / seg)}"/>
     </default>
   </default>
 {worldbody_xml(impact_solref, rig)}

@@ -65,10 +65,11 @@ PUBLISHED_NONLINEAR_MODEL: dict[str, float] = dict(
 # --- chosen ----------------------------------------------------------------
 GRAVITY_M_S2 = 9.81
 """Gravitational acceleration [m/s^2] (MuJoCo's default value)."""
-SEGMENTS = 21
-"""Rigid segments of the bridge chain (odd: one is centred at midspan).
-Justified by tests/test_beam.py (static deflection and first frequency
-convergence against Euler-Bernoulli theory)."""
+SEGMENTS = 11
+"""Rigid segments of the bridge chain (odd: one is centred at midspan): the
+fewest within 1 % of N = 41 on every criterion and shake peak
+(benchmarks/segment_convergence.py, bound kept by tests/test_segments.py);
+tests/test_beam.py checks it against Euler-Bernoulli theory."""
 SECTION_WIDTH_M = 0.010
 """Bar width (horizontal, across the span) [m]: the spec's plausible 10 x 12 mm bar."""
 SECTION_HEIGHT_M = 0.012

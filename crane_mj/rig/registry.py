@@ -45,9 +45,11 @@ def registry(rig: RigParams = PAPER, from_file: frozenset[str] = frozenset()) ->
     p = Parameter
     identified = [
         p("EI_N_m2", ident.EI_N_m2, "N m^2", "identified",
-          f"held state static at {held} (geometrically exact chain)"),
+          f"the bar's: held state static at {held} (geometrically exact converged chain)"),
         p("held_bridge_deflection_m", ident.held_bridge_deflection_m, "m", "identified",
-          "the chain's statics under the file's EI"),
+          "the bar's statics under the file's EI"),
+        p("chain_EI_N_m2", ident.chain_EI_N_m2, "N m^2", "identified",
+          f"the replica's chain of {rig.segments} segments: held static at {held}"),
         p("c1_N_m", ident.c1_N_m, "N/m", "identified", "48 EI / L^3, midspan point stiffness"),
         p("m1_kg", ident.m1_kg, "kg", "identified", "17/35 of the bridge mass (Rayleigh)"),
         p("held_cord_tension_N", ident.held_cord_tension_N, "N", "identified",
@@ -74,7 +76,8 @@ def document(rig: RigParams = PAPER, rig_file: Path | None = None,
         "file": None if rig_file is None else str(rig_file),
         "from_file": sorted(from_file),
         "params": rig.as_dict(),
-        "identified": {"EI_N_m2": ident.EI_N_m2, "c1_N_m": ident.c1_N_m, "m1_kg": ident.m1_kg,
+        "identified": {"EI_N_m2": ident.EI_N_m2, "chain_EI_N_m2": ident.chain_EI_N_m2,
+                       "c1_N_m": ident.c1_N_m, "m1_kg": ident.m1_kg,
                        "held_cord_tension_N": ident.held_cord_tension_N,
                        "held_bridge_deflection_m": ident.held_bridge_deflection_m},
     }
