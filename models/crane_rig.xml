@@ -319,9 +319,8 @@
               cutoff="1"/>
     <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"
               cutoff="1"/>
-    <!-- the weight hangs clear of the bar: this gap stays wide -->
-    <distance name="gap_weight_bridge" geom1="weight_collision" geom2="seg_5_collision"
-              cutoff="1"/>
+    <!-- none between the weight and the bar: the weight hangs beside it, across the
+         rig's plane, and no joint moves it across (docs/model.md) -->
     <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_5_collision"
               cutoff="1"/>
   </sensor>

@@ -72,7 +72,6 @@ def test_the_drop_never_brings_the_weight_near_the_trolley(variant: str) -> None
     run = stepping.drop(make_rig(variant=variant), 3.0)
     assert np.min(run.gaps["gap_weight_trolley"]) > 0.1
     assert np.min(run.gaps["gap_weight_foundation"]) > 0.1
-    assert np.min(run.gaps["gap_weight_bridge"]) > 0.0
     assert np.max(run.weight_impact) == 0.0
 
 

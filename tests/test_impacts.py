@@ -114,13 +114,12 @@ def test_gaps_at_rest() -> None:
     """Held: the gaps are the geometry's, none negative but the wheel's few micrometres."""
     rig = compiled.make_rig()
     gap = {n: float(rig.data.sensor(n).data[0]) for n in
-           ("gap_weight_trolley", "gap_weight_foundation", "gap_weight_bridge", "gap_wheel_bridge")}
+           ("gap_weight_trolley", "gap_weight_foundation", "gap_wheel_bridge")}
     print(gap)
     # the weight's top 300 + 142.3 mm of cord below the hanger; the wheel's bottom,
     # 15 mm lower and 20 mm across, is the trolley's nearest point
     rise = P.CORD_REST_LENGTH_M + P.HELD_CORD_ELONGATION_LAW_M - P.WHEEL_RADIUS_M
     assert gap["gap_weight_trolley"] == pytest.approx(np.hypot(rise, 0.02), abs=2e-4)
-    assert gap["gap_weight_bridge"] > 0.3
     assert 0.2 < gap["gap_weight_foundation"] < 0.3
     assert -1e-5 < gap["gap_wheel_bridge"] < 0.0
     assert rig.data.sensor("weight_impact").data[0] == 0.0

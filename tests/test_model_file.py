@@ -5,8 +5,9 @@ import tomllib
 from pathlib import Path
 
 import mujoco
+import pytest
 
-from crane_mj.rig import callback, generator
+from crane_mj.rig import callback, generator, mjcf_bodies
 from crane_mj.rig import params as P
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -77,8 +78,16 @@ def test_the_rig_file_has_what_the_weight_can_strike() -> None:
     assert all(rig.pair_dim[i] == 1 for i in range(rig.npair))  # frictionless
     sensors = {rig.sensor(i).name: int(rig.sensor_type[i]) for i in range(rig.nsensor)}
     assert sensors["weight_impact"] == mujoco.mjtSensor.mjSENS_TOUCH
-    for gap in ("gap_weight_trolley", "gap_weight_foundation", "gap_weight_bridge",
-                "gap_wheel_bridge"):
+    for gap in ("gap_weight_trolley", "gap_weight_foundation", "gap_wheel_bridge"):
         assert sensors[gap] == mujoco.mjtSensor.mjSENS_GEOMDIST, gap
+    # the weight cannot reach the bar, so no gap is read between them: it hangs
+    # beside it across the plane (15 mm clear) and only slides along x and z
+    weight = rig.body("weight").id
+    axes = [tuple(rig.jnt_axis[j]) for j in range(rig.njnt) if rig.jnt_bodyid[j] == weight]
+    assert sorted(axes) == [(0.0, 0.0, 1.0), (1.0, 0.0, 0.0)]
+    assert all(rig.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE
+               for j in range(rig.njnt) if rig.jnt_bodyid[j] == weight)
+    clear = mjcf_bodies.CORD_OFFSET_Y_M - mjcf_bodies.WEIGHT_RADIUS_M - P.SECTION_WIDTH_M / 2
+    assert clear == pytest.approx(0.015)
     trolley = rig.joint("trolley_z")
     assert trolley.limited[0] and trolley.range[1] > 0.3

@@ -261,9 +261,8 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
               cutoff="{num(DISTANCE_CUTOFF_M)}"/>
     <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"
               cutoff="{num(DISTANCE_CUTOFF_M)}"/>
-    <!-- the weight hangs clear of the bar: this gap stays wide -->
-    <distance name="gap_weight_bridge" geom1="weight_collision" geom2="seg_{mid}_collision"
-              cutoff="{num(DISTANCE_CUTOFF_M)}"/>
+    <!-- none between the weight and the bar: the weight hangs beside it, across the
+         rig's plane, and no joint moves it across (docs/model.md) -->
     <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_{mid}_collision"
               cutoff="{num(DISTANCE_CUTOFF_M)}"/>
   </sensor>
