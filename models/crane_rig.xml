@@ -316,13 +316,13 @@
          trolley, the visual twins have their collision geoms' shapes, so none
          reads a false penetration) -->
     <distance name="gap_weight_trolley" geom1="weight_collision" body2="trolley"
-              cutoff="1"/>
+              cutoff="0.1"/>
     <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"
-              cutoff="1"/>
+              cutoff="0.1"/>
     <!-- none between the weight and the bar: the weight hangs beside it, across the
          rig's plane, and no joint moves it across (docs/model.md) -->
     <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_5_collision"
-              cutoff="1"/>
+              cutoff="0.1"/>
   </sensor>
   <!-- qpos in the model's joint order; sets the states crane_mj starts from -->
   <keyframe>

@@ -10,7 +10,7 @@ import pytest
 
 from crane_mj.common import stepping
 from crane_mj.common.errors import InterpenetrationError
-from crane_mj.rig import generator
+from crane_mj.rig import generator, mjcf_text
 from crane_mj.rig import params as P
 from crane_mj.rig.compiled import make_rig
 from crane_mj.rig.variants import VARIANTS
@@ -66,12 +66,12 @@ def test_without_the_impact_contact_the_weight_passes_and_the_guard_says_so() ->
 def test_the_drop_never_brings_the_weight_near_the_trolley(variant: str) -> None:
     """The hook-release test: no weight contact ever forms, so its numbers are the old ones.
 
-    The weight stays more than 100 mm below the hanger and 300 mm above the
+    The weight never comes within the gap sensors' 100 mm of the trolley or the
     foundation, and no contact force acts on it.
     """
     run = stepping.drop(make_rig(variant=variant), 3.0)
-    assert np.min(run.gaps["gap_weight_trolley"]) > 0.1
-    assert np.min(run.gaps["gap_weight_foundation"]) > 0.1
+    assert np.all(run.gaps["gap_weight_trolley"] == mjcf_text.DISTANCE_CUTOFF_M)
+    assert np.all(run.gaps["gap_weight_foundation"] == mjcf_text.DISTANCE_CUTOFF_M)
     assert np.max(run.weight_impact) == 0.0
 
 

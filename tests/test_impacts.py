@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from crane_mj.rig import compiled
+from crane_mj.rig import compiled, mjcf_text
 from crane_mj.rig import params as P
 
 SPEED_M_S = 1.0
@@ -57,7 +57,9 @@ def strike(target: str, phase: float) -> tuple[float, float, float]:
         underside = frame.pos[2] - frame.size[2]
         data.qpos[weight.qposadr[0]] = P.CORD_REST_LENGTH_M + underside - gap
     elif target == "foundation":
-        data.qpos[weight.qposadr[0]] = gap - data.sensor("gap_weight_foundation").data[0]
+        far = mujoco.mj_geomDistance(model, data, model.geom("weight_collision").id,
+                                     model.geom("foundation_collision").id, 10.0, None)
+        data.qpos[weight.qposadr[0]] = gap - far
         sign = -1.0
     else:  # the trolley's frame up into the crossbar
         mover = trolley
@@ -116,10 +118,9 @@ def test_gaps_at_rest() -> None:
     gap = {n: float(rig.data.sensor(n).data[0]) for n in
            ("gap_weight_trolley", "gap_weight_foundation", "gap_wheel_bridge")}
     print(gap)
-    # the weight's top 300 + 142.3 mm of cord below the hanger; the wheel's bottom,
-    # 15 mm lower and 20 mm across, is the trolley's nearest point
-    rise = P.CORD_REST_LENGTH_M + P.HELD_CORD_ELONGATION_LAW_M - P.WHEEL_RADIUS_M
-    assert gap["gap_weight_trolley"] == pytest.approx(np.hypot(rise, 0.02), abs=2e-4)
-    assert 0.2 < gap["gap_weight_foundation"] < 0.3
+    # the weight's top is 300 + 142.3 mm of cord below the hanger, and 0.2-0.3 m above
+    # the foundation: farther than the sensors' range, so both read it
+    assert gap["gap_weight_trolley"] == mjcf_text.DISTANCE_CUTOFF_M
+    assert gap["gap_weight_foundation"] == mjcf_text.DISTANCE_CUTOFF_M
     assert -1e-5 < gap["gap_wheel_bridge"] < 0.0
     assert rig.data.sensor("weight_impact").data[0] == 0.0

@@ -92,10 +92,12 @@ def run(args: argparse.Namespace) -> None:
         if args.json:
             outputs.write_json(files.staged("--json"), summary)
         files.publish()
-    _print_drop(summary, rrd)
+    gap = the_rig.model.sensor("gap_weight_trolley").id
+    _print_drop(summary, rrd, float(the_rig.model.sensor_cutoff[gap]) * 1e3)
 
 
-def _print_drop(summary: dict, rrd: Path) -> None:
+def _print_drop(summary: dict, rrd: Path, range_mm: float) -> None:
+    """Print the summary; ``range_mm``: the gap sensors' range (a wider gap reads it)."""
     s = summary
     rtf = s["sim_time_s"] / s["wall_time_s"]
     peaks = s["peaks"]
@@ -109,7 +111,9 @@ def _print_drop(summary: dict, rrd: Path) -> None:
           f"contact {peaks['contact_force_n']:.1f} N")
     print(f"  bounce: trolley off the bridge for {s['bounce_s']:.3f} s in all; first lift-off "
           f"at {s['first_liftoff_s']:.3f} s")
-    print(f"  weight: closest to the trolley {s['min_weight_clearance_mm']:.0f} mm, "
+    near = s["min_weight_clearance_mm"]
+    near_text = f"more than {near:.0f}" if near >= range_mm else f"{near:.0f}"
+    print(f"  weight: closest to the trolley {near_text} mm, "
           f"peak impact force {s['peak_weight_impact_n']:.0f} N")
     m = s["metrics"]
     if m is None:

@@ -22,8 +22,11 @@ from crane_mj.rig.mjcf_bodies import (
 )
 from crane_mj.rig.rigparams import RigParams
 
-DISTANCE_CUTOFF_M = 1.0
-"""The distance sensors' range [m]: every gap they read stays under it."""
+DISTANCE_CUTOFF_M = 0.1
+"""The gap sensors' range [m]: a wider gap reads this. Within it a sensor costs a
+convex distance every step, beyond it a bounding-sphere test: the weight's two
+gap sensors at a 1 m range cost 16 % of a step (benchmarks/segment_convergence.py
+measures a step). The guard and the strikes need only the near range."""
 SUPPORT_SOLREF = (2.0e-4, 1.0)
 """Time constant [s] and damping ratio of the roller and hook equality constraints:
 stiff enough that the support settles by micrometres under the held load."""
