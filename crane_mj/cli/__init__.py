@@ -45,11 +45,22 @@ def _report(exc: CraneError) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``crane-mj``."""
-    from crane_mj.cli import campaign, campaign_compare, compare, drop, params, shake, table, view
+    from crane_mj.cli import (
+        calibrate,
+        campaign,
+        campaign_compare,
+        compare,
+        drop,
+        params,
+        shake,
+        table,
+        view,
+    )
 
     parser = _Parser(prog="crane-mj", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for command in (drop, params, shake, table, campaign, campaign_compare, compare, view):
+    for command in (drop, params, shake, table, campaign, campaign_compare, compare, view,
+                    calibrate):
         command.add_parser(sub)
     args = parser.parse_args(argv)
     try:
