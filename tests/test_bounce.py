@@ -229,9 +229,10 @@ def test_effect_directions() -> None:
 
 
 MAP_FIT = (0.25 * 2.0**2.625, 0.25 * 2.0**3.625)
-"""The (c1, m1) scales (1.542, 3.084) of the least-squares fit to the paper's
-model column on the fine grid of benchmarks/bounce_map.py (its coarse point
-11, 14, one fine step down in c1 and up in m1), and its criteria."""
+"""The (c1, m1) scales (1.542, 3.084) of a local least-squares fit to the paper's
+model column on the fine steps of benchmarks/bounce_map.py (its global best is
+at the map's edge, m1 x 4, on the same flat valley: docs/bounce.md), and its
+criteria."""
 MAP_FIT_CRITERIA = (72.27, 20.99, 16.00, 0.0646)
 
 
