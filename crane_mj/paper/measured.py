@@ -14,14 +14,13 @@ from __future__ import annotations
 import csv
 import difflib
 import math
-import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from crane_mj.common import tomlfile
 from crane_mj.common.errors import CraneError
 from crane_mj.rig import params as P
 
@@ -72,62 +71,15 @@ def unit(key: str) -> str:
     return "mm" if key.endswith("_mm") else "m/s^2" if key.endswith("_m_s2") else "s"
 
 
-def _kind(value: Any) -> str:
-    """A TOML value that is not a number, in words."""
-    if isinstance(value, bool):
-        return f"the boolean {str(value).lower()}"
-    if isinstance(value, str):
-        return f"the string {value!r}"
-    if isinstance(value, dict):
-        return "a table"
-    return "an array" if isinstance(value, list) else f"a {type(value).__name__}"
-
-
 def _number(key: str, value: Any, positive: bool) -> tuple[float | None, str | None]:
     """``value`` as a finite number >= 0 (> 0 if ``positive``), or what is wrong with it."""
     rule = "a positive number" if positive else "a number >= 0"
     if not isinstance(value, int | float) or isinstance(value, bool):
-        return None, f"{key}: expected {rule} in {unit(key)}, got {_kind(value)}"
+        return None, f"{key}: expected {rule} in {unit(key)}, got {tomlfile.kind(value)}"
     x = float(value)
     if not math.isfinite(x) or x < 0.0 or (positive and x == 0.0):
         return None, f"{key} = {value!r}: must be {rule} (finite, in {unit(key)})"
     return x, None
-
-
-def _line_of(text: str, key: str) -> int | None:
-    """The 1-based line where ``key`` is set (or opens a table), if it can be found."""
-    k = re.escape(key)
-    m = re.search(rf"^[ \t]*(?:\[[ \t]*)?(?:{k}|\"{k}\"|'{k}')[ \t]*[.=\]]", text, re.M)
-    return None if m is None else text.count("\n", 0, m.start()) + 1
-
-
-def _text(path: Path, what: str) -> str:
-    """The file's UTF-8 text, or a one-line CraneError naming it."""
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise CraneError(f"{path}: no such {what}") from None
-    except IsADirectoryError:
-        raise CraneError(f"{path}: is a directory, not a {what}") from None
-    except OSError as e:
-        raise CraneError(f"{path}: cannot read the {what}: {e.strerror or e}") from None
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise CraneError(f"{path}: not UTF-8 text (byte 0x{raw[e.start]:02x} at offset "
-                         f"{e.start})") from None
-
-
-def _toml(path: Path, text: str) -> dict[str, Any]:
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        msg = str(e)
-        m = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
-        if m is None:
-            raise CraneError(f"{path}: not valid TOML: {msg}") from None
-        raise CraneError(f"{path}, line {m[1]}: not valid TOML: {msg[:m.start()]} "
-                         f"(column {m[2]})") from None
 
 
 def _unknown(key: str, allowed: tuple[str, ...]) -> str:
@@ -143,15 +95,15 @@ def load(path: Path) -> Measured:
         CraneError: one line per problem, each naming the file, line and key.
     """
     path = Path(path)
-    text = _text(path, "measured file")
-    doc = _toml(path, text)
+    text = tomlfile.read_text(path, "measured file")
+    doc = tomlfile.parse(path, text)
     problems: list[str] = []
 
     def where(key: str, table: str | None = None) -> str:
         """The file and the line of ``key`` (in ``[table]`` if given)."""
-        start = 0 if table is None else _line_of(text, table) or 0
+        start = 0 if table is None else tomlfile.line_of(text, table) or 0
         offset = len("".join(text.splitlines(keepends=True)[:max(start - 1, 0)]))
-        line = _line_of(text[offset:], key)
+        line = tomlfile.line_of(text[offset:], key)
         return f"{path}" if line is None else f"{path}, line {line + max(start - 1, 0)}"
 
     allowed = (*P.CRITERIA, "uncertainty", *HISTORY_KEYS)
@@ -187,7 +139,7 @@ def _uncertainties(table: Any, where: Any, problems: list[str]) -> dict[str, flo
     """The ``[uncertainty]`` table: one positive standard deviation per criterion."""
     if not isinstance(table, dict):
         problems.append(f"{where('uncertainty')}: uncertainty: expected a table "
-                        f"[uncertainty] of {', '.join(P.CRITERIA)}, got {_kind(table)}")
+                        f"[uncertainty] of {', '.join(P.CRITERIA)}, got {tomlfile.kind(table)}")
         return {}
     sigma: dict[str, float] = {}
     for key, value in table.items():
@@ -222,7 +174,7 @@ def _history(path: Path, doc: dict[str, Any], where: Any, problems: list[str]
         return None
     if not isinstance(name, str) or not name.strip():
         problems.append(f"{where('history')}: history: expected the name of a CSV file "
-                        f"(time_s, bridge_mm), got {_kind(name)}")
+                        f"(time_s, bridge_mm), got {tomlfile.kind(name)}")
         return None
     csv_path = path.parent / name
     try:
@@ -236,7 +188,7 @@ def _history(path: Path, doc: dict[str, Any], where: Any, problems: list[str]
 
 def _read_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """The columns ``time_s`` [s] and ``bridge_mm`` (as metres) of a history CSV."""
-    rows = list(csv.reader(_text(path, "history file").splitlines()))
+    rows = list(csv.reader(tomlfile.read_text(path, "history file").splitlines()))
     if not rows:
         raise CraneError(f"{path}: empty; expected a header with time_s and bridge_mm")
     header = [h.strip() for h in rows[0]]

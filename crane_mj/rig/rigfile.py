@@ -9,15 +9,13 @@ validates a file, reporting every bad field at once in one
 from __future__ import annotations
 
 import dataclasses
-import datetime
 import difflib
 import math
-import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from crane_mj.common import tomlfile
 from crane_mj.common.errors import CraneError
 from crane_mj.rig.rigparams import PAPER, RigParams, Spec, specs
 
@@ -53,74 +51,24 @@ def _odd_rule(spec: Spec) -> str:
     return f"an odd integer from {_num(spec.low)} to {_num(spec.high)}"
 
 
-def _kind(value: Any) -> str:
-    """A TOML value that is not a number, in words."""
-    if isinstance(value, bool):
-        return f"the boolean {str(value).lower()}"
-    if isinstance(value, str):
-        return f"the string {value!r}"
-    if isinstance(value, list | dict):
-        return "an array" if isinstance(value, list) else "a table"
-    if isinstance(value, datetime.date | datetime.time):
-        return f"the date-time {value.isoformat()}"
-    return f"a {type(value).__name__}"
-
-
 def _check(key: str, value: Any, spec: Spec) -> tuple[float | int | None, str | None]:
     """The field's value [SI] and None, or None and what is wrong with it (from the key on)."""
     is_number = isinstance(value, int | float) and not isinstance(value, bool)
     if key == "segments":  # the one integer field: the chain needs a midspan joint
         if not is_number:
-            return None, f"{key}: expected {_odd_rule(spec)}, got {_kind(value)}"
+            return None, f"{key}: expected {_odd_rule(spec)}, got {tomlfile.kind(value)}"
         if not (isinstance(value, int) and value % 2 == 1 and spec.low <= value <= spec.high):
             return None, f"{key} = {value!r}: must be {_odd_rule(spec)}"
         return value, None
     if not is_number:
         unit = "" if spec.unit == "-" else f" in {spec.unit}"
-        return None, f"{key}: expected a number{unit}, got {_kind(value)}"
+        return None, f"{key}: expected a number{unit}, got {tomlfile.kind(value)}"
     x = float(value)
     if not math.isfinite(x):
         return None, f"{key} = {value!r}: not a finite number; allowed {_range(spec)}"
     if x > spec.high or x < spec.low or (spec.low_open and x == spec.low):
         return None, f"{key} = {value!r}: out of range; allowed {_range(spec)}"
     return x, None
-
-
-def _line_of(text: str, key: str) -> int | None:
-    """The 1-based line where ``key`` is set (or opens a table), if it can be found."""
-    k = re.escape(key)
-    m = re.search(rf"^[ \t]*(?:\[\[?[ \t]*)?(?:{k}|\"{k}\"|'{k}')[ \t]*[.=\]]", text, re.M)
-    return None if m is None else text.count("\n", 0, m.start()) + 1
-
-
-def _read(path: Path) -> str:
-    """The file's text, or a one-line CraneError naming the file."""
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise CraneError(f"{path}: no such rig file") from None
-    except IsADirectoryError:
-        raise CraneError(f"{path}: is a directory, not a rig file") from None
-    except OSError as e:
-        raise CraneError(f"{path}: cannot read the rig file: {e.strerror or e}") from None
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise CraneError(f"{path}: not UTF-8 text (byte 0x{raw[e.start]:02x} at offset "
-                         f"{e.start})") from None
-
-
-def _parse(path: Path, text: str) -> dict[str, Any]:
-    """The TOML document, or one CraneError line giving the syntax error's line."""
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        msg = str(e)
-        m = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
-        if m is None:
-            raise CraneError(f"{path}: not valid TOML: {msg}") from None
-        raise CraneError(f"{path}, line {m[1]}: not valid TOML: {msg[:m.start()]} "
-                         f"(column {m[2]})") from None
 
 
 def _strike(doc: dict[str, Any], values: dict[str, Any]) -> tuple[str, str] | None:
@@ -150,14 +98,14 @@ def load(path: Path) -> RigFile:
         CraneError: one line per bad field, each naming the file, line and field.
     """
     path = Path(path)
-    text = _read(path)
-    doc = _parse(path, text)
+    text = tomlfile.read_text(path, "rig file")
+    doc = tomlfile.parse(path, text)
     allowed = specs()
     values: dict[str, float | int | None] = {}
     problems: list[str] = []
 
     def where(key: str) -> str:
-        line = _line_of(text, key)
+        line = tomlfile.line_of(text, key)
         return f"{path}" if line is None else f"{path}, line {line}"
 
     for key, value in doc.items():
