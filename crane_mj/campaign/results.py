@@ -123,6 +123,7 @@ def analyse(campaign: Campaign, rows: list[dict[str, Any]],
         "suite": campaign.suite,
         "variant": campaign.variant,
         "component": campaign.component,
+        "rig": campaign.rig.as_dict(),
         "runs": len(rows),
         "failed_runs": sum(1 for r in rows if r["status"] == FAILED),
     }

@@ -18,6 +18,7 @@ from crane_mj.cli import argtypes
 from crane_mj.cli.campaign import out_dir, workers_count
 from crane_mj.common import memory, outputs, stepping
 from crane_mj.common.errors import CraneError, SimulationError
+from crane_mj.rig import registry
 from crane_mj.rig.compiled import make_rig
 from crane_mj.seismic import compare, compare_outputs, excitation
 
@@ -119,7 +120,7 @@ def run(args: argparse.Namespace) -> None:
     vertical = next(r["vertical_pga_g"] for r in table)
     doc = {"suite": args.suite.strip(), "pga_g": args.pga, "component": args.component,
            "vertical_pga_g": vertical, "duration_s": args.duration,
-           "timestep_s": float(make_rig().model.opt.timestep),
+           "timestep_s": float(make_rig().model.opt.timestep), "rig": registry.document(),
            "summary": compare.summarise(table), "records": table,
            "wall_time_s": time.perf_counter() - start}
     if args.out is not None:
