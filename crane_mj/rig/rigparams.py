@@ -76,7 +76,8 @@ class RigParams:
                                               0.0, 10.0, "models 1, 3", True)
     gravity_m_s2: float = _f(P.GRAVITY_M_S2, "m/s^2", "chosen", 0.0, 100.0, "MuJoCo default",
                              True)
-    segments: int = _f(P.SEGMENTS, "-", "chosen", 5, 401, "odd; tests/test_beam.py")
+    segments: int = _f(P.SEGMENTS, "-", "chosen", 5, 401,
+                       "odd; the fewest converged, benchmarks/segment_convergence.py")
     section_width_m: float = _f(P.SECTION_WIDTH_M, "m", "chosen", 0.0, 1.0, "10 x 12 mm bar",
                                 True)
     section_height_m: float = _f(P.SECTION_HEIGHT_M, "m", "chosen", 0.0, 1.0,
