@@ -42,6 +42,15 @@ def _errors(path: Path) -> list[str]:
     return str(info.value).split("\n")
 
 
+def _calibrate(tmp_path: Path, meas: Path, free: str) -> tuple[Path, dict, str]:
+    """Run ``calibrate`` on 2 workers: the fitted rig file, the JSON report, the output."""
+    out, doc = tmp_path / "fit.toml", tmp_path / "fit.json"
+    code, text, err = _main(["calibrate", "--measured", str(meas), "--free", free,
+                             "--workers", "2", "--out", str(out), "--json", str(doc)])
+    assert code == 0, err
+    return out, json.loads(doc.read_text()), text
+
+
 def _measured_file(path: Path, values: dict[str, float], sigma: dict[str, float] | None = None
                    ) -> Path:
     lines = [f"{k} = {float(v)!r}" for k, v in values.items()]
@@ -321,12 +330,7 @@ def test_recovers_known_parameters(tmp_path: Path) -> None:
     values = _replica_criteria(truth)
     sigma = {k: 2e-4 if k == BOUNCE else 0.005 * v for k, v in values.items()}
     meas = _measured_file(tmp_path / "m.toml", values, sigma)
-    out, doc = tmp_path / "fit.toml", tmp_path / "fit.json"
-    code, text, err = _main(["calibrate", "--measured", str(meas), "--free",
-                             "EI_N_m2,damping_kg_s", "--workers", "2", "--out", str(out),
-                             "--json", str(doc)])
-    assert code == 0, err
-    report = json.loads(doc.read_text())
+    out, report, text = _calibrate(tmp_path, meas, "EI_N_m2,damping_kg_s")
     for key, want in (("EI_N_m2", 1.08 * ei), ("damping_kg_s", 6.5)):
         got = report["parameters"][key]
         assert abs(got["fitted"] - want) < 3 * got["std_error"], (key, got, want)
@@ -354,12 +358,7 @@ def test_geometry_not_identifiable(tmp_path: Path) -> None:
     assert code == 0, err
     meas = _measured_file(tmp_path / "m.toml", json.loads(drop.read_text())["metrics"])
     meas.write_text(meas.read_text() + 'history = "drop.csv"\n')
-    out, doc = tmp_path / "fit.toml", tmp_path / "fit.json"
-    code, text, err = _main(["calibrate", "--measured", str(meas), "--free",
-                             "EI_N_m2,section_width_m", "--workers", "2", "--out", str(out),
-                             "--json", str(doc)])
-    assert code == 0, err
-    report = json.loads(doc.read_text())
+    out, report, text = _calibrate(tmp_path, meas, "EI_N_m2,section_width_m")
     assert list(report["non_identifiable"]) == ["section_width_m"]
     assert "not identifiable by these measurements: section_width_m" in text
     assert rigfile.load(out).params.section_width_m == PAPER.section_width_m

@@ -112,10 +112,11 @@ def test_a_model_missing_what_the_code_reads(kind: str, name: str, size: int, tm
     assert f"no {kind} named '{name}'" in message or "not a valid MJCF model" in message
 
 
-@pytest.mark.parametrize("text", ["", "span_m=1.52 novel_key=3"])
+@pytest.mark.parametrize("text", ["", "span_m=1.52 novel_key=3", "span_m=1.52"])
 def test_a_model_without_its_parameters(text: str, tmp_path: Path,
                                         rig_files: dict[str, str]) -> None:
-    """The rig_params text gone, or naming a key no rig has: refused at load in one line."""
+    """The rig_params text gone, naming a key no rig has, or partial: refused at load in one
+    line (a partial text must not take the paper's values for the rest)."""
     rig = rig_files[generator.RIG_PATH.name]
     cut = re.sub(r'<text name="rig_params".*?/>', f'<text name="rig_params" data="{text}"/>'
                  if text else "", rig, count=1, flags=re.S)

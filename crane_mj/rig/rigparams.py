@@ -145,6 +145,9 @@ def from_text(text: str) -> RigParams:
         values[key] = int(value) if key == "segments" else float(value)
     values.setdefault("held_bridge_deflection_m", None)
     values.setdefault("EI_N_m2", None)
+    missing = [k for k in specs() if k not in values]
+    if missing:  # a partial text must not fall back on the paper's values unseen
+        raise ValueError(f"no value for {', '.join(missing)}")
     return RigParams(**values)
 
 
