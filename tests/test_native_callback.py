@@ -158,3 +158,34 @@ def test_explicit_python_callback() -> None:
     assert callback.installed() == "python"
     mujoco.set_mjcb_act_bias(None)
     assert callback.installed() is None
+
+
+def test_native_law_brings_the_zero_clock() -> None:
+    """With the native law MuJoCo's stage timers read the native zero clock (they count
+    calls, zero durations); with the Python law MuJoCo's own clock is back, and a
+    clock some other code installed is left alone."""
+    from crane_mj.common import clock
+
+    r = compiled.make_rig()
+    callback.install(native=True)
+    assert clock.installed()
+    mujoco.mj_step(r.model, r.data, 10)
+    timer = r.data.timer[int(mujoco.mjtTimer.mjTIMER_STEP)]
+    assert timer.number == 10 and timer.duration == 0.0
+    callback.install(native=False)
+    assert mujoco.get_mjcb_time() is None
+    mujoco.mj_step(r.model, r.data, 10)
+    assert r.data.timer[int(mujoco.mjtTimer.mjTIMER_STEP)].duration > 0.0
+    from numba import cfunc, types
+
+    other = cfunc(types.float64())(lambda: 1.0)  # another tool's native clock (it owns the code)
+    own = other.ctypes
+    mujoco.set_mjcb_time(own)
+    try:
+        callback.install(native=None)
+        assert mujoco.get_mjcb_time() is own
+        callback.install(native=False)
+        assert mujoco.get_mjcb_time() is own
+    finally:
+        mujoco.set_mjcb_time(None)
+        callback.install(native=False)

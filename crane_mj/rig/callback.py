@@ -35,6 +35,7 @@ from contextlib import contextmanager
 
 import mujoco
 
+from crane_mj.common import clock
 from crane_mj.rig import cordlaw
 
 
@@ -146,7 +147,8 @@ def install(native: bool | None = None) -> None:
         native: True for the native callback (NativeUnavailableError if it cannot be
             had), False for the Python :func:`act_bias`; None (the default) for
             the native one where available, else :func:`act_bias` with one
-            warning per process.
+            warning per process. With the native one, MuJoCo's stage timers
+            read a zero clock (:mod:`crane_mj.common.clock`).
     """
     global _warned
     chosen = act_bias
@@ -162,6 +164,11 @@ def install(native: bool | None = None) -> None:
                               f"(no native callback: {e})", RuntimeWarning, stacklevel=2)
     if mujoco.get_mjcb_act_bias() is not chosen:
         mujoco.set_mjcb_act_bias(chosen)
+    # MuJoCo's stage timers read the clock unless mjcb_time is set (common/clock.py)
+    if chosen is act_bias:
+        clock.remove()
+    else:
+        clock.install()
 
 
 def installed() -> str | None:
