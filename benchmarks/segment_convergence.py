@@ -187,8 +187,7 @@ def stripped(scene: Path, drop: Callable[[mujoco.MjSpec], None]) -> compiled.Rig
     variant = variants.get("nonlinear")
     compiled.apply_variant(model, variant)
     callback.install()
-    rig = compiled.Rig(model, mujoco.MjData(model), variant, -float(model.opt.gravity[2]),
-                       rigparams.of_model(model))
+    rig = compiled.Rig(model, mujoco.MjData(model), variant, rigparams.of_model(model))
     rig.reset_held()
     return rig
 

@@ -73,9 +73,7 @@ def _body_force_advance(model: mujoco.MjModel, data: mujoco.MjData,
     full = stepping.STATE
     state = np.empty(mujoco.mj_stateSize(model, full))
     mujoco.mj_getState(model, data, state, full)
-    qpos = np.empty((ground.shape[0], model.nq))
-    sensors = np.empty((ground.shape[0], model.nsensordata))
-    qpos_at = stepping.state_offset(model, full, mujoco.mjtState.mjSTATE_QPOS)
+    kept = stepping.Samples.starting(model, data, ground.shape[0])
     eq_at = 6 * model.nbody
     for first in range(0, ground.shape[0], stepping.CHUNK_STEPS):
         count = min(stepping.CHUNK_STEPS, ground.shape[0] - first)
@@ -86,7 +84,7 @@ def _body_force_advance(model: mujoco.MjModel, data: mujoco.MjData,
         states, sens = rollout.rollout(model, data, state, control, control_spec=spec,
                                        nstep=count, initial_warmstart=data.qacc_warmstart.copy())
         stepping.check_chunk(model, states[0], [], [], state, data.qacc_warmstart, control[0])
-        stepping.keep_samples(qpos, sensors, states[0], sens[0], first, 1, qpos_at)
+        kept.keep(model, states[0], sens[0], first, 1)
         state = states[0, -1]
 
 

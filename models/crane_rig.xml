@@ -12,17 +12,19 @@
 
      Names are unique across element kinds: bodies are the parts (seg_i, roller,
      trolley, weight), joints their degrees of freedom (pin, bend_i, roller_x,
-     trolley_z, weight_x, weight_z); geoms end in _visual (class visual, group 2)
-     or _collision (class collision, group 3), sites in _site; sensors are named
+     trolley_z, weight_x, weight_z); geoms end in _visual (class visual: drawn) or
+     _collision (class collision: drawn and touched), all in group 2; sites in _site;
+     sensors are named
      for what they read. -->
 <mujoco model="crane_rig">
   <compiler angle="radian" autolimits="true"/>
   <!-- discrete integrator: the hinge springs and every constraint row implicit;
        PGS: half the cost of a step against Newton (benchmarks/drop_speed.py);
-       no autoreset: crane_mj reports a diverging run instead -->
+       no autoreset: crane_mj reports a diverging run instead; no constraint islands:
+       PGS does not use them, and finding them cost 4 % of a step (docs/scale.md) -->
   <option timestep="0.0002" gravity="0 0 -9.81" integrator="discrete"
           solver="PGS" cone="pyramidal">
-    <flag autoreset="disable"/>
+    <flag autoreset="disable" island="disable"/>
   </option>
   <!-- userdata: while the base moves, the step's gravity g - a_g [m/s^2] and 1, which
        crane_mj's mjcb_passive copies to the model (docs/shake.md, The base excitation) -->
@@ -66,17 +68,18 @@
     <!-- no geom collides by contype/conaffinity: the contacts are the explicit
          pairs; no mass from density: each mass is given -->
     <geom contype="0" conaffinity="0" density="0"/>
+    <!-- visual: drawn only; collision: drawn, and in the explicit contact pairs and
+         the distance sensors (one geom per part that touches: a twin of each would
+         cost MuJoCo 5 % of a step in kinematics, docs/model.md) -->
     <default class="visual">
       <geom group="2" contype="0" conaffinity="0"/>
-      <default class="segment_visual">
-        <geom type="box" size="0.0690909090909 0.005 0.006" material="steel"/>
-      </default>
     </default>
     <default class="collision">
-      <geom group="3" contype="0" conaffinity="0"/>
+      <geom group="2" contype="0" conaffinity="0"/>
       <default class="segment_collision">
         <!-- the bridge's mass, shared by its segments -->
-        <geom type="box" size="0.0690909090909 0.005 0.006" mass="0.0457272727273"/>
+        <geom type="box" size="0.0690909090909 0.005 0.006" mass="0.0457272727273"
+              material="steel"/>
       </default>
     </default>
     <default class="bend">
@@ -99,57 +102,44 @@
     <!-- the foundation plate on the floor, under the weight: the hook's thread is
          tied to it, and the weight strikes it if it falls that far -->
     <geom name="foundation_collision" class="collision" type="box"
-          pos="0.76 0.045 -0.845" size="0.08 0.05 0.005"/>
-    <geom name="foundation_visual" class="visual" type="box"
           pos="0.76 0.045 -0.845" size="0.08 0.05 0.005" material="dark_steel"/>
     <!-- the ground end of the damper_ground tendon, 1 m below midspan -->
     <site name="ground_anchor_site" pos="0.76 0 -1" size="0.003"/>
     <body name="seg_0" pos="0 0 0">
       <joint name="pin" type="hinge" axis="0 1 0"/>
       <geom name="seg_0_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-      <geom name="seg_0_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
       <body name="seg_1" pos="0.138181818182 0 0">
         <joint name="bend_1" class="bend"/>
         <geom name="seg_1_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-        <geom name="seg_1_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
         <body name="seg_2" pos="0.138181818182 0 0">
           <joint name="bend_2" class="bend"/>
           <geom name="seg_2_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-          <geom name="seg_2_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
           <body name="seg_3" pos="0.138181818182 0 0">
             <joint name="bend_3" class="bend"/>
             <geom name="seg_3_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-            <geom name="seg_3_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
             <body name="seg_4" pos="0.138181818182 0 0">
               <joint name="bend_4" class="bend"/>
               <geom name="seg_4_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-              <geom name="seg_4_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
               <body name="seg_5" pos="0.138181818182 0 0">
                 <joint name="bend_5" class="bend"/>
                 <geom name="seg_5_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-                <geom name="seg_5_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
                 <site name="midspan_site" pos="0.0690909090909 0 0" size="0.004"/>
                 <site name="midspan_top_site" pos="0.0690909090909 0 0.006" size="0.002"/>
                 <body name="seg_6" pos="0.138181818182 0 0">
                   <joint name="bend_6" class="bend"/>
                   <geom name="seg_6_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-                  <geom name="seg_6_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
                   <body name="seg_7" pos="0.138181818182 0 0">
                     <joint name="bend_7" class="bend"/>
                     <geom name="seg_7_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-                    <geom name="seg_7_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
                     <body name="seg_8" pos="0.138181818182 0 0">
                       <joint name="bend_8" class="bend"/>
                       <geom name="seg_8_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-                      <geom name="seg_8_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
                       <body name="seg_9" pos="0.138181818182 0 0">
                         <joint name="bend_9" class="bend"/>
                         <geom name="seg_9_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-                        <geom name="seg_9_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
                         <body name="seg_10" pos="0.138181818182 0 0">
                           <joint name="bend_10" class="bend"/>
                           <geom name="seg_10_collision" class="segment_collision" pos="0.0690909090909 0 0"/>
-                          <geom name="seg_10_visual" class="segment_visual" pos="0.0690909090909 0 0"/>
                           <site name="roller_end_site" pos="0.138181818182 0 0" size="0.003"/>
                         </body>
                       </body>
@@ -177,20 +167,16 @@
              solreflimit="-1964960.43579 -350.499687828" solimplimit="0.95 0.95 0.001 0.5 2"/>
       <!-- slide joints only: the rotational inertia is never used -->
       <inertial pos="0 0 0.02" mass="1.9" diaginertia="0.002 0.002 0.002"/>
-      <geom name="wheel_collision" class="collision" type="sphere" size="0.015"/>
-      <geom name="wheel_visual" class="visual" type="sphere" size="0.015" material="rubber"/>
+      <geom name="wheel_collision" class="collision" type="sphere" size="0.015"
+            material="rubber"/>
       <!-- the frame, massless: the weight strikes it when it swings past the hanger -->
-      <geom name="trolley_frame_collision" class="collision" type="box" pos="0 0 0.035" size="0.08 0.05 0.02"/>
-      <geom name="trolley_frame_visual" class="visual" type="box" pos="0 0 0.035" size="0.08 0.05 0.02"
+      <geom name="trolley_frame_collision" class="collision" type="box" pos="0 0 0.035" size="0.08 0.05 0.02"
             material="trolley_paint"/>
       <!-- the hanger, the bracket under the frame the cord hangs from: massless,
            its underside at the cord's top end, so the weight's top strikes it
            when the cord's length reaches zero -->
       <geom name="hanger_collision" class="collision" type="box"
-            pos="0 0.045 0.0075" size="0.035 0.028 0.0075"/>
-      <geom name="hanger_visual" class="visual" type="box"
             pos="0 0.045 0.0075" size="0.035 0.028 0.0075" material="dark_steel"/>
-      <site name="trolley_acc_site" pos="0 0 0.035" size="0.006"/>
       <!-- the touch sensor sums the normal force of the trolley's contacts inside
            this sphere: the wheel's (a little larger than the wheel), not the
            hanger's, which lie beyond it -->
@@ -203,10 +189,8 @@
       <joint name="weight_x" type="slide" axis="1 0 0"/>
       <joint name="weight_z" type="slide" axis="0 0 1"/>
       <inertial pos="0 0 0" mass="2.63" diaginertia="0.003 0.003 0.003"/>
-      <geom name="weight_collision" class="collision" type="cylinder" size="0.025 0.04"/>
-      <geom name="weight_visual" class="visual" type="cylinder" size="0.025 0.04"
+      <geom name="weight_collision" class="collision" type="cylinder" size="0.025 0.04"
             material="weight_paint"/>
-      <site name="weight_acc_site" pos="0 0 0" size="0.006"/>
       <!-- the weight_impact touch sensor's volume: the cylinder with 2 mm to spare -->
       <site name="weight_impact_site" type="box" size="0.027 0.027 0.042"/>
       <site name="cord_bottom_site" pos="0 0 0.04" size="0.003"/>
@@ -293,8 +277,10 @@
              biasprm="0.3 1 340 2500 20 0.082 870 680"/>
   </actuator>
   <sensor>
-    <accelerometer name="trolley_acc" site="trolley_acc_site"/>
-    <accelerometer name="weight_acc" site="weight_acc_site"/>
+    <!-- no accelerometers: the trolley and the weight only translate, so crane_mj
+         reads their accelerations from their slide joints' velocities, step to
+         step, exactly what MuJoCo's accelerometer would read and at no cost to
+         a step (docs/stepping.md) -->
     <!-- the wheel's normal force [N]: 0 while the trolley is off the bridge -->
     <touch name="contact_force" site="wheel_touch_site"/>
     <framepos name="midspan_pos" objtype="site" objname="midspan_site"/>
@@ -312,9 +298,8 @@
     <!-- the normal force of the weight's strikes [N], top or bottom -->
     <touch name="weight_impact" site="weight_impact_site"/>
     <!-- signed gaps [m], negative: the depth of an interpenetration, from the
-         collision geoms (a distance sensor on a body reads all its geoms: on the
-         trolley, the visual twins have their collision geoms' shapes, so none
-         reads a false penetration) -->
+         collision geoms (a distance sensor on a body reads all its geoms: the
+         trolley has only collision geoms) -->
     <distance name="gap_weight_trolley" geom1="weight_collision" body2="trolley"
               cutoff="0.1"/>
     <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"

@@ -75,7 +75,7 @@ def test_threads_give_the_one_run_path_bit_for_bit(monkeypatch: pytest.MonkeyPat
     for one, many in zip(alone, together, strict=True):
         assert isinstance(many, response.ShakeResult)
         _assert_same(one, many, rig)
-    assert rig.model.opt.timestep == H and rig.model.opt.gravity[2] == -rig.gravity_m_s2
+    assert rig.model.opt.timestep == H and rig.model.opt.gravity[2] == -rig.params.gravity_m_s2
 
 
 def test_a_failing_shake_fails_alone(bases: list[excitation.BaseMotion]) -> None:

@@ -54,8 +54,8 @@ def test_recording_holds_channels_and_scene(drop_files: dict[str, Path]) -> None
     text = str(store.summary())
     for name in stepping.CHANNELS[1:]:
         assert f"/{name} " in text, name
-    for entity in ("/rig/trolley/trolley_frame_visual", "/rig/weight/weight_visual",
-                   "/rig/seg_10/seg_10_visual", "/rig/cord", "/rig/world/guide_rope_0_visual",
+    for entity in ("/rig/trolley/trolley_frame_collision", "/rig/weight/weight_collision",
+                   "/rig/seg_10/seg_10_collision", "/rig/cord", "/rig/world/guide_rope_0_visual",
                    "/rig/world/pin_support_visual"):
         assert entity in text, entity
     assert "Transform3D" in text and "sim_time" in text

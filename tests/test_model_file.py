@@ -47,11 +47,13 @@ def test_names_are_unique_across_element_kinds() -> None:
 def test_geom_classes() -> None:
     with callback.suspended():
         model = mujoco.MjModel.from_xml_path(str(generator.RIG_PATH))
+    pairs = {int(g) for g in (*model.pair_geom1, *model.pair_geom2)}
     for g in range(model.ngeom):
         geom = model.geom(g)
-        group = 2 if geom.name.endswith("_visual") else 3
         assert geom.name.endswith(("_visual", "_collision")), geom.name
-        assert geom.group == group and geom.contype == 0 and geom.conaffinity == 0, geom.name
+        # every geom is drawn (one geom per part: no twins); only collision geoms touch
+        assert geom.group == 2 and geom.contype == 0 and geom.conaffinity == 0, geom.name
+        assert g not in pairs or geom.name.endswith("_collision"), geom.name
 
 
 def test_every_package_is_in_the_wheel() -> None:

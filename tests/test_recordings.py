@@ -133,7 +133,7 @@ def test_drop_events_and_rates(drop: dict[str, Path]) -> None:
     assert _seconds(marker) == pytest.approx(liftoffs[0]) and marker["Scalars:scalars"] == [0.0]
     # the channels at 500 Hz and the scene at 120 Hz, over 0.5 s with both ends
     assert len(rows["/channels/displacement/bridge_mm"]) == 0.5 * recording.CHANNEL_RATE_HZ + 1
-    assert len(rows["/rig/weight/weight_visual"]) == 0.5 * recording.SCENE_RATE_HZ + 1
+    assert len(rows["/rig/weight/weight_collision"]) == 0.5 * recording.SCENE_RATE_HZ + 1
     assert len(rows["/rig/cord"]) == 0.5 * recording.SCENE_RATE_HZ + 1
     frames = np.array([_seconds(r) for r in rows["/rig/cord"]])  # the steps nearest k / 120 s
     nominal = np.arange(frames.size) / recording.SCENE_RATE_HZ
@@ -199,7 +199,7 @@ def test_minute_long_shake_under_20_mb(tmp_path: Path) -> None:
     assert rrd.stat().st_size < 20e6
     rows = _rows(rrd)
     assert len(rows["/channels/strain/strain_gauge_1_ue"]) == 60 * recording.CHANNEL_RATE_HZ + 1
-    assert len(rows["/rig/trolley/trolley_frame_visual"]) >= 60 * recording.SCENE_RATE_HZ + 1
+    assert len(rows["/rig/trolley/trolley_frame_collision"]) >= 60 * recording.SCENE_RATE_HZ + 1
 
 
 # --- the Table's recording ------------------------------------------------------------------

@@ -141,3 +141,23 @@ def test_divergence_names_the_time() -> None:
 def test_callback_is_the_installed_one() -> None:
     compiled.make_rig()
     assert callback.installed() in ("native", "python")
+
+
+def test_constraint_islands_are_off_and_change_only_rounding() -> None:
+    """The model disables MuJoCo's island discovery, which PGS does not use: a 2 s drop
+    with it back on is the same run to rounding (measured: 1.4e-12 m on the bridge,
+    1e-8 of the trolley's acceleration peak, which the stiff contact amplifies)."""
+    runs = []
+    for islands in (False, True):
+        r = compiled.make_rig()
+        assert r.model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
+        if islands:
+            r.model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
+        runs.append(stepping.drop(r, 2.0))
+    off, on = runs
+    for name in ("bridge", "trolley", "weight"):
+        assert np.max(np.abs(getattr(off, name) - getattr(on, name))) < 1e-10, name
+    for name in ("trolley_acc", "weight_acc", "contact_force"):
+        a, b = getattr(off, name), getattr(on, name)
+        assert np.max(np.abs(a - b)) < 1e-6 * np.max(np.abs(a)), name
+    assert np.array_equal(off.bounce, on.bounce)

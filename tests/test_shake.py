@@ -32,33 +32,42 @@ H = P.TIMESTEP_S  # the rig's timestep [s]
 
 
 def _oscillator(freq_hz: float, zeta: float, mass: float, integrator: str) -> mujoco.MjModel:
-    """One mass on a vertical slide with a spring and a damper to the world."""
+    """One mass on a vertical slide with a spring and a damper to the world.
+
+    Its slide is named as the rig's trolley's, whose velocities ``stepping`` keeps
+    for the accelerometer channels; a twin of it, alone, carries the weight's name."""
     w = 2 * math.pi * freq_hz
+    joint = f'type="slide" axis="0 0 1" stiffness="{mass * w * w!r}" ' \
+            f'damping="{2 * zeta * w * mass!r}"'
+    body = f'<inertial pos="0 0 0" mass="{mass}" diaginertia="1 1 1"/>'
     xml = f"""<mujoco><option timestep="{H}" gravity="0 0 -{G}" integrator="{integrator}"/>
       <size nuserdata="{basegravity.USERDATA}"/>
-      <worldbody><body><joint name="z" type="slide" axis="0 0 1" stiffness="{mass * w * w!r}"
-        damping="{2 * zeta * w * mass!r}"/>
-        <inertial pos="0 0 0" mass="{mass}" diaginertia="1 1 1"/><site name="s"/></body>
+      <worldbody><body><joint name="trolley_z" {joint}/>{body}<site name="s"/></body>
+        <body><joint name="weight_z" {joint}/>{body}</body>
       </worldbody>
-      <sensor><accelerometer site="s"/><jointpos joint="z"/><jointvel joint="z"/></sensor>
+      <sensor><accelerometer site="s"/><jointpos joint="trolley_z"/>
+        <jointvel joint="trolley_z"/></sensor>
     </mujoco>"""
     return mujoco.MjModel.from_xml_string(xml)
 
 
 def _shake_oscillator(
     model: mujoco.MjModel, acc_z: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Shake the oscillator from its static rest by the rig's scheme
     (:func:`crane_mj.common.stepping.advance`, the gravity g - a_g, one step per
-    sample). Returns u at each sample [m] (from the static rest) and the sensor
+    sample). Returns u at each sample [m] (from the static rest), the sensor
     rows of the same states (accelerometer xyz, position, velocity; the
-    accelerometer reads the step leaving it, absolute)."""
+    accelerometer reads the step leaving it, absolute) and the slide's
+    acceleration over that step as the rig's channels take it, (v(t_i + h) -
+    v(t_i)) / h [m/s^2], relative to the base."""
     u_static = -G * model.body_mass[1] / model.jnt_stiffness[0]
     data = mujoco.MjData(model)
-    data.qpos[0] = u_static
+    data.qpos[:] = u_static
     ground = np.column_stack([np.zeros((acc_z.size, 2)), acc_z])
-    q, sensors = stepping.advance(model, data, acc_z.size, 1, ground)
-    return q[:, 0] - u_static, sensors
+    s = stepping.advance(model, data, acc_z.size, 1, ground)
+    dof = stepping.ACCELEROMETER_JOINTS.index("trolley_z")
+    return s.qpos[:, 0] - u_static, s.sensors, (s.qvel_after[:, dof] - s.qvel[:, dof]) / H
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +88,7 @@ def test_oscillator_on_base_matches_exact(sdof_input: np.ndarray, freq_hz: float
     exactly below. Measured at the 0.2 ms step: 0.05 % at 2 Hz, 0.12 % at 5 Hz.
     """
     model = _oscillator(freq_hz, zeta, 1.3, "Euler")
-    u, sensors = _shake_oscillator(model, sdof_input)
+    u, sensors, _ = _shake_oscillator(model, sdof_input)
     exact = spectra.sdof_response(sdof_input, H, 1.0 / freq_hz, zeta)
     assert np.max(np.abs(u - exact)) < 0.005 * np.max(np.abs(exact))
     # the zeroed accelerometer is the ABSOLUTE acceleration -(k u + c u') / m
@@ -96,7 +105,7 @@ def test_discrete_integrator_is_backward_euler(sdof_input: np.ndarray) -> None:
     relative to the base plus a_g: the gravity g - a_g is exact, the integrator's
     damping is its own."""
     model = _oscillator(2.0, 0.035, 1.3, "discrete")
-    u, sensors = _shake_oscillator(model, sdof_input)
+    u, sensors, relative = _shake_oscillator(model, sdof_input)
     k, c, m = model.jnt_stiffness[0], model.dof_damping[0], model.body_mass[1]
     x, v = 0.0, 0.0
     expected = np.zeros_like(u)
@@ -111,6 +120,10 @@ def test_discrete_integrator_is_backward_euler(sdof_input: np.ndarray) -> None:
     # to the base (u[i+1] - 2 u[i] + u[i-1]) / h^2, plus a_g(t_i)
     zeroed = sensors[1:-1, 2] - G - sdof_input[1:-1]
     assert np.max(np.abs(zeroed - second_difference)) < 1e-8 * np.max(np.abs(zeroed))
+    # the rig's accelerometer channels: the step's velocity change over h, plus a_g,
+    # is MuJoCo's zeroed accelerometer (to the rounding of v(t_i + h) - v(t_i))
+    zeroed = sensors[:, 2] - G
+    assert np.max(np.abs(relative + sdof_input - zeroed)) < 1e-11 * np.max(np.abs(zeroed))
 
 
 # --- the rig ------------------------------------------------------------------
@@ -163,6 +176,39 @@ def test_rig_accelerations_are_absolute() -> None:
         assert np.max(np.abs(acc[1:-1] - relative)) > 0.5 * np.max(np.abs(ground))
 
 
+@pytest.mark.parametrize("variant", ["nonlinear", "linear"])
+def test_rig_accelerations_are_mujocos_accelerometers(tmp_path: Path, variant: str) -> None:
+    """The trolley's and the weight's channels against MuJoCo's own accelerometers added
+    to the rig at the two bodies: a drop (the trolley flies and lands), then a shake of
+    both components at 0.5 g, within 1e-12 of each channel's peak (measured: 3e-14,
+    the rounding of the velocity change over a step)."""
+    from crane_mj.rig import callback, generator
+
+    spec = mujoco.MjSpec.from_file(str(generator.SCENE_PATH))
+    for body in ("trolley", "weight"):
+        spec.body(body).add_site(name=f"{body}_acc_site")
+        spec.add_sensor(name=f"{body}_accelerometer", type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{body}_acc_site")
+    path = tmp_path / "with_accelerometers.xml"
+    with callback.suspended():  # to_xml compiles the model
+        path.write_text(spec.to_xml())
+    rig = make_rig(path, variant)
+    loaded = sources.load_motion(sources.Source(synthetic=3), H, 1.5)
+    base = excitation.base_motion(loaded.motion, "both", 1.5, H, 0.5)
+    ground = np.column_stack([base.horizontal_m_s2, np.zeros(base.vertical_m_s2.size),
+                              base.vertical_m_s2])
+    rig.release()
+    for motion in (None, ground):
+        n = 7500 if motion is None else ground.shape[0]
+        samples = stepping.advance(rig.model, rig.data, n, 1, motion)
+        run = stepping.recorded(rig, 1.0 / H, 1, samples, 0.0, ground_m_s2=motion)
+        for body, channel in (("trolley", run.trolley_acc), ("weight", run.weight_acc)):
+            sensor = rig.model.sensor(f"{body}_accelerometer").adr[0] + 2
+            zeroed = samples.sensors[:, sensor] - rig.params.gravity_m_s2
+            assert np.max(np.abs(channel - zeroed)) < 1e-12 * np.max(np.abs(zeroed)), body
+        rig.reset_hanging()
+
+
 def _body_force_shake(rig, base: excitation.BaseMotion) -> dict[str, np.ndarray]:
     """The former scheme, as the reference: the body force -m a_g on every body through
     ``xfrc_applied``, held over each step, in one rollout from the hanging equilibrium;
@@ -181,17 +227,23 @@ def _body_force_shake(rig, base: excitation.BaseMotion) -> dict[str, np.ndarray]
     full = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(model, full))
     mujoco.mj_getState(model, data, state, full)
-    _, sensors = rollout.rollout(model, data, state, control, control_spec=spec, nstep=n,
-                                 initial_warmstart=data.qacc_warmstart.copy())
+    states, sensors = rollout.rollout(model, data, state, control, control_spec=spec, nstep=n,
+                                      initial_warmstart=data.qacc_warmstart.copy())
+    qvel_at = stepping.state_offset(model, full, mujoco.mjtState.mjSTATE_QVEL)
+    qvel = np.vstack([state[None, qvel_at:qvel_at + model.nv],
+                      states[0, :, qvel_at:qvel_at + model.nv]])
 
     def sensor(name: str, axis: int = 0) -> np.ndarray:
         return sensors[0, :, model.sensor(name).adr[0] + axis]
 
+    def acceleration(joint: str) -> np.ndarray:  # over each step, plus the base's
+        dof = model.joint(joint).dofadr[0]
+        return np.diff(qvel[:, dof]) / model.opt.timestep + ground[:, 2]
+
     return {"bridge": sensor("midspan_pos", 2) - rig.unloaded_sites_z()["midspan"],
             "trolley": sensor("trolley_z_pos"), "weight": sensor("weight_z_pos"),
             "weight_x": sensor("weight_x_pos"),
-            "trolley_acc": sensor("trolley_acc", 2) - rig.gravity_m_s2 + ground[:, 2],
-            "weight_acc": sensor("weight_acc", 2) - rig.gravity_m_s2 + ground[:, 2]}
+            "trolley_acc": acceleration("trolley_z"), "weight_acc": acceleration("weight_z")}
 
 
 @pytest.mark.parametrize("variant", ["nonlinear", "linear"])

@@ -10,16 +10,20 @@ from crane_mj.common import stepping
 from crane_mj.rig import compiled
 
 
-def _plain_loop(r: compiled.Rig, samples: int, every: int) -> tuple[np.ndarray, np.ndarray]:
-    """The definition: qpos at each sample, sensors of the step leaving it."""
-    qpos, sensors = [], []
+def _plain_loop(r: compiled.Rig, samples: int, every: int) -> tuple[np.ndarray, ...]:
+    """The definition: qpos and the accelerometers' velocities at each sample; their
+    velocities after and the sensors of the step leaving it."""
+    qpos, qvel, after, sensors = [], [], [], []
+    dofs = [r.model.joint(j).dofadr[0] for j in stepping.ACCELEROMETER_JOINTS]
     for i in range(samples):
         qpos.append(r.data.qpos.copy())
+        qvel.append(r.data.qvel[dofs])
         mujoco.mj_step(r.model, r.data)
+        after.append(r.data.qvel[dofs])
         sensors.append(r.data.sensordata.copy())
         if i < samples - 1:
             mujoco.mj_step(r.model, r.data, every - 1)
-    return np.array(qpos), np.array(sensors)
+    return np.array(qpos), np.array(qvel), np.array(after), np.array(sensors)
 
 
 @pytest.mark.parametrize("every", [1, 3])
@@ -32,7 +36,8 @@ def test_advance_equals_the_step_loop(monkeypatch: pytest.MonkeyPatch, every: in
         r = compiled.make_rig()
         r.release()
         if use_rollout:
-            runs.append(stepping.advance(r.model, r.data, 40, every))
+            s = stepping.advance(r.model, r.data, 40, every)
+            runs.append((s.qpos, s.qvel, s.qvel_after, s.sensors))
         else:
             runs.append(_plain_loop(r, 40, every))
     for fast, plain in zip(runs[0], runs[1], strict=True):

@@ -52,8 +52,10 @@ class Run:
 
     ``strain_gauge_1``, ``strain_gauge_2``: bottom-fibre strain at a quarter
     span from the pin and from the roller [-]; ``bounce``: 1.0 while the trolley
-    is off the bridge; ``trolley_acc``, ``weight_acc``: vertical, zeroed
-    accelerometers (proper acceleration minus its at-rest value g) [m/s^2];
+    is off the bridge; ``trolley_acc``, ``weight_acc``: the vertical accelerometers,
+    zeroed (proper acceleration minus its at-rest value g, so the absolute
+    vertical acceleration: the slide joint's over the step leaving each sample
+    plus the base's) [m/s^2];
     ``bridge``, ``trolley``, ``weight``: vertical displacements from the
     unloaded configuration, up positive [m]; ``cord_tension``,
     ``contact_force`` [N] (compression positive; the bilateral contact pulls
@@ -217,22 +219,68 @@ def check_room(model: mujoco.MjModel) -> None:
                          f"nuserdata=\"{basegravity.USERDATA}\"/> (it has {model.nuserdata})")
 
 
-def keep_samples(qpos: np.ndarray, sensors: np.ndarray, states: np.ndarray, sens: np.ndarray,
-                 first: int, every: int, qpos_at: int) -> None:
-    """Store the samples of a chunk of steps from step ``first``.
+ACCELEROMETER_JOINTS: tuple[str, ...] = ("trolley_z", "weight_z")
+"""The slide joints of the bodies carrying the rig's accelerometers (trolley, weight)."""
 
-    ``states``, ``sens``: the state after and the sensors of each step of the
-    chunk; ``qpos``, ``sensors``: a run's samples (qpos at each, the sensors of
-    the step leaving each), filled in place.
+
+def _accelerometer_dofs(model: mujoco.MjModel) -> np.ndarray:
+    return np.array([model.joint(j).dofadr[0] for j in ACCELEROMETER_JOINTS])
+
+
+@dataclass
+class Samples:
+    """A run's samples, as its steps leave them (SI units).
+
+    ``qpos``: the state at each sample time, n x nq; ``qvel``: the velocities
+    of :data:`ACCELEROMETER_JOINTS` then [m/s], and ``qvel_after`` one step
+    later, n x 2, so that (qvel_after - qvel) / h is their acceleration over
+    the step leaving each sample (under the ``discrete`` integrator ``qacc``
+    to rounding, what MuJoCo's accelerometers read; ``docs/stepping.md``);
+    ``sensors``: the sensor vector of that step, n x nsensordata.
     """
-    samples, nq = qpos.shape
-    steps = np.arange(first, first + states.shape[0])
-    leaving = steps % every == 0  # the step leaving a sample
-    sensors[steps[leaving] // every] = sens[leaving]
-    arriving = (steps + 1) % every == 0  # the step arriving at a sample
-    index = (steps[arriving] + 1) // every
-    keep = index < samples
-    qpos[index[keep]] = states[arriving][keep, qpos_at:qpos_at + nq]
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    qvel_after: np.ndarray
+    sensors: np.ndarray
+
+    @classmethod
+    def starting(cls, model: mujoco.MjModel, data: mujoco.MjData, samples: int) -> Samples:
+        """Room for ``samples`` samples, the first being ``data``'s current state."""
+        dofs = len(ACCELEROMETER_JOINTS)
+        out = cls(np.empty((samples, model.nq)), np.empty((samples, dofs)),
+                  np.empty((samples, dofs)), np.empty((samples, model.nsensordata)))
+        out.qpos[0], out.qvel[0] = data.qpos, data.qvel[_accelerometer_dofs(model)]
+        return out
+
+    def keep(self, model: mujoco.MjModel, states: np.ndarray, sens: np.ndarray, first: int,
+             every: int) -> None:
+        """Store the samples of a chunk of steps from step ``first``, one every ``every``.
+
+        ``states``, ``sens``: the :data:`STATE` after and the sensors of each
+        step of the chunk.
+        """
+        at = state_offset(model, STATE, mujoco.mjtState.mjSTATE_QPOS)
+        qpos = slice(at, at + model.nq)
+        qvel = state_offset(model, STATE, mujoco.mjtState.mjSTATE_QVEL) + _accelerometer_dofs(model)
+        samples = self.qpos.shape[0]
+        if every == 1:  # step k leaves sample k and arrives at sample k + 1
+            count = states.shape[0]
+            self.sensors[first:first + count] = sens
+            self.qvel_after[first:first + count] = states[:, qvel]
+            arrive = min(count, samples - 1 - first)
+            self.qpos[first + 1:first + 1 + arrive] = states[:arrive, qpos]
+            self.qvel[first + 1:first + 1 + arrive] = self.qvel_after[first:first + arrive]
+            return
+        steps = np.arange(first, first + states.shape[0])
+        leaving = steps % every == 0
+        self.sensors[steps[leaving] // every] = sens[leaving]
+        self.qvel_after[steps[leaving] // every] = states[np.ix_(leaving, qvel)]
+        arriving = (steps + 1) % every == 0
+        index = (steps[arriving] + 1) // every
+        keep = index < samples
+        self.qpos[index[keep]] = states[arriving][keep, qpos]
+        self.qvel[index[keep]] = states[arriving][np.ix_(keep, qvel)]
 
 
 @contextmanager
@@ -251,11 +299,10 @@ def advance(
     samples: int,
     every: int = 1,
     ground_m_s2: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> Samples:
     """Step ``data`` from its current state and record ``samples`` samples.
 
-    One sample every ``every`` steps: (qpos at the sample times, samples x nq;
-    the sensor vector of the step leaving each sample, samples x nsensordata).
+    One sample every ``every`` steps (:class:`Samples`).
 
     ``ground_m_s2``: the base's acceleration (x, y, z) at each step's start,
     (samples - 1) * every + 1 rows [m/s^2], applied as the gravity g - a_g
@@ -270,20 +317,22 @@ def advance(
         if ground_m_s2.shape != (nstep, 3):
             raise ValueError(f"ground_m_s2 has shape {ground_m_s2.shape}; expected ({nstep}, 3)")
         check_room(model)
-    qpos_at = state_offset(model, STATE, mujoco.mjtState.mjSTATE_QPOS)
     state = np.empty(mujoco.mj_stateSize(model, STATE))
     mujoco.mj_getState(model, data, state, STATE)
     gravity = model.opt.gravity.copy()
     eq_active = data.eq_active.copy()
-    qpos = np.empty((samples, model.nq))
-    sensors = np.empty((samples, model.nsensordata))
-    qpos[0] = data.qpos
+    kept = Samples.starting(model, data, samples)
     t0 = data.time
     mjlog.route()
     mjlog.take()
     # the base's gravity callback: native where the cord law's is (threads need both)
     moving = basegravity.applied(callback.installed() == "native") if ground_m_s2 is not None \
         else nullcontext()
+    # the arrays rollout records into, reused from chunk to chunk (fresh ones would cost
+    # the kernel a page fault every 4 kB)
+    first_count = min(CHUNK_STEPS, nstep)
+    recorded_states = np.empty((1, first_count, state.size))
+    recorded_sensors = np.empty((1, first_count, model.nsensordata))
     with moving, _restored(model.opt.gravity):
         for first in range(0, nstep, CHUNK_STEPS):
             count = min(CHUNK_STEPS, nstep - first)
@@ -291,13 +340,15 @@ def advance(
             control = controls(model, eq_active, gravity, ground, count)
             warned, warmstart = warning_counts(data), data.qacc_warmstart.copy()
             states, sens = rollout.rollout(model, data, state, control[None], control_spec=CONTROL,
-                                           nstep=count, initial_warmstart=warmstart)
+                                           nstep=count, initial_warmstart=warmstart,
+                                           state=recorded_states[:, :count],
+                                           sensordata=recorded_sensors[:, :count])
             check_chunk(model, states[0], warned, warning_counts(data), state, warmstart, control)
-            keep_samples(qpos, sensors, states[0], sens[0], first, every, qpos_at)
-            state = states[0, -1]
+            kept.keep(model, states[0], sens[0], first, every)
+            state = states[0, -1].copy()
     mujoco.mj_setState(model, data, state, STATE)
     data.time = t0 + nstep * model.opt.timestep
-    return qpos, sensors
+    return kept
 
 
 def sampling(model: mujoco.MjModel, duration_s: float, sample_rate_hz: float) -> tuple[int, int]:
@@ -331,27 +382,31 @@ def run(
     """
     every, n = sampling(rig.model, duration_s, sample_rate_hz)
     start = time.perf_counter()
-    qpos, sensors = advance(rig.model, rig.data, n, every, ground_m_s2)
-    return recorded(rig, sample_rate_hz, every, qpos, sensors, time.perf_counter() - start, guard)
+    samples = advance(rig.model, rig.data, n, every, ground_m_s2)
+    return recorded(rig, sample_rate_hz, every, samples, time.perf_counter() - start, guard,
+                    ground_m_s2)
 
 
-def recorded(rig: Rig, sample_rate_hz: float, every: int, qpos: np.ndarray, sensors: np.ndarray,
-             wall_s: float, guard: bool = True) -> Run:
+def recorded(rig: Rig, sample_rate_hz: float, every: int, samples: Samples, wall_s: float,
+             guard: bool = True, ground_m_s2: np.ndarray | None = None) -> Run:
     """The :class:`Run` of a run's samples (as :func:`advance` returns them), guarded.
 
     ``wall_s``: the stepping's wall time [s]; ``guard``: check it first
-    (:func:`check`).
+    (:func:`check`); ``ground_m_s2``: the base's acceleration the run was
+    stepped with, as :func:`advance` takes it (None: at rest), which the
+    absolute accelerations include.
     """
-    n = qpos.shape[0]
+    n = samples.qpos.shape[0]
     t = np.arange(n) / sample_rate_hz
     if guard:
-        check(rig, t, sensors)
-    return _channels(rig, t, sensors, qpos, wall_s, (n - 1) * every + 1)
+        check(rig, t, samples.sensors)
+    ground_z = np.zeros(n) if ground_m_s2 is None else ground_m_s2[::every, 2][:n]
+    return _channels(rig, t, samples, ground_z, wall_s, (n - 1) * every + 1)
 
 
 def bytes_per_sample(model: mujoco.MjModel) -> int:
     """Memory one recorded sample takes: its state, sensors and channels [bytes]."""
-    return 8 * (model.nq + model.nsensordata + 2 * len(CHANNELS))
+    return 8 * (model.nq + 2 * len(ACCELEROMETER_JOINTS) + model.nsensordata + 2 * len(CHANNELS))
 
 
 def gap_sensors(model: mujoco.MjModel) -> list[str]:
@@ -403,10 +458,15 @@ def _sensor(model: mujoco.MjModel, sensors: np.ndarray, name: str) -> np.ndarray
     return sensors[:, s.adr[0] : s.adr[0] + s.dim[0]]
 
 
-def _channels(
-    rig: Rig, t: np.ndarray, sensors: np.ndarray, qpos: np.ndarray, wall: float, steps: int,
-) -> Run:
-    model = rig.model
+def _acceleration(model: mujoco.MjModel, samples: Samples, joint: str) -> np.ndarray:
+    """The acceleration of slide ``joint`` over the step leaving each sample [m/s^2]."""
+    k = ACCELEROMETER_JOINTS.index(joint)
+    return (samples.qvel_after[:, k] - samples.qvel[:, k]) / model.opt.timestep
+
+
+def _channels(rig: Rig, t: np.ndarray, samples: Samples, ground_z: np.ndarray, wall: float,
+              steps: int) -> Run:
+    model, sensors = rig.model, samples.sensors
     ref = rig.unloaded_sites_z()
     seg, height = rig.segment_length_m, rig.section_height_m
 
@@ -419,15 +479,14 @@ def _channels(
 
     contact = rig.contact_force_n(sensors)
     bounce = rig.off_bridge(contact).astype(float)
-    g = rig.gravity_m_s2
     return Run(
         variant=rig.variant.name,
         time=t,
         strain_gauge_1=gauge(1),
         strain_gauge_2=gauge(2),
         bounce=bounce,
-        trolley_acc=_sensor(model, sensors, "trolley_acc")[:, 2] - g,
-        weight_acc=_sensor(model, sensors, "weight_acc")[:, 2] - g,
+        trolley_acc=_acceleration(model, samples, "trolley_z") + ground_z,
+        weight_acc=_acceleration(model, samples, "weight_z") + ground_z,
         bridge=_sensor(model, sensors, "midspan_pos")[:, 2] - ref["midspan"],
         trolley=_sensor(model, sensors, "trolley_z_pos")[:, 0].copy(),
         weight=_sensor(model, sensors, "weight_z_pos")[:, 0].copy(),
@@ -435,7 +494,7 @@ def _channels(
         contact_force=contact,
         weight_impact=_sensor(model, sensors, "weight_impact")[:, 0].copy(),
         gaps={name: _sensor(model, sensors, name)[:, 0].copy() for name in gap_sensors(model)},
-        qpos=qpos,
+        qpos=samples.qpos,
         weight_x=_sensor(model, sensors, "weight_x_pos")[:, 0].copy(),
         wall_time_s=wall,
         steps=steps,

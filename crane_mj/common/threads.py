@@ -44,8 +44,7 @@ class Finished:
     """
 
     key: Hashable
-    qpos: np.ndarray | None
-    sensors: np.ndarray | None
+    samples: stepping.Samples | None
     wall_s: float
     error: SimulationError | None = None
 
@@ -59,8 +58,7 @@ class _Lane:
     nstep: int
     ground: np.ndarray | None
     eq_active: np.ndarray
-    qpos: np.ndarray
-    sensors: np.ndarray
+    samples: stepping.Samples
     started: float
     done: int = 0
 
@@ -105,8 +103,8 @@ class ThreadedRuns:
         self._batch = batch.Batch(model, slots, nthread)
         self._batch.set_models(self._models)
         self._lanes: list[_Lane | None] = [None] * slots
-        self._qpos_at = stepping.state_offset(model, stepping.STATE, mujoco.mjtState.mjSTATE_QPOS)
         self._scratch = mujoco.MjData(model)
+        self._buffers: dict = {}
 
     @property
     def free(self) -> int:
@@ -144,10 +142,23 @@ class ThreadedRuns:
         scratch.qacc_warmstart[:] = data.qacc_warmstart
         mujoco.mj_getState(model, scratch, self._batch.state[slot], _SLOT_STATE)
         self._models[slot].opt.gravity[:] = self._gravity
-        qpos = np.empty((samples, model.nq))
-        qpos[0] = data.qpos
-        self._lanes[slot] = _Lane(key, every, nstep, ground_m_s2, data.eq_active.copy(), qpos,
-                                  np.empty((samples, model.nsensordata)), time.perf_counter())
+        self._lanes[slot] = _Lane(key, every, nstep, ground_m_s2, data.eq_active.copy(),
+                                  stepping.Samples.starting(model, data, samples),
+                                  time.perf_counter())
+
+    def _out(self, runs: int, count: int) -> dict:
+        """The arrays a rollout of ``runs`` runs and ``count`` steps records into.
+
+        Reused from call to call: fresh ones would cost the kernel a page fault
+        every 4 kB.
+        """
+        if self._buffers.get("shape") != (runs, count):
+            model = self.rig.model
+            self._buffers = {
+                "shape": (runs, count),
+                stepping.STATE: np.empty((runs, count, mujoco.mj_stateSize(model, stepping.STATE))),
+                "sensordata": np.empty((runs, count, model.nsensordata))}
+        return {key: self._buffers[key] for key in (stepping.STATE, "sensordata")}
 
     def _start_of(self, row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The (state, warmstart) of a slot's row, as ``stepping.check_chunk`` replays from."""
@@ -174,9 +185,7 @@ class ThreadedRuns:
             for lane in lanes])
         rows = self._batch.state[ids].copy()
         warned = self._batch.warning[ids, :, 1].copy()
-        out = {stepping.STATE: np.empty((ids.size, count, mujoco.mj_stateSize(model,
-                                                                             stepping.STATE))),
-               "sensordata": np.empty((ids.size, count, model.nsensordata))}
+        out = self._out(ids.size, count)
         mjlog.take()
         errors: dict[int, str] = {}
         try:
@@ -198,13 +207,13 @@ class ThreadedRuns:
                 except SimulationError as exc:
                     error = exc
             if error is None:
-                stepping.keep_samples(lane.qpos, lane.sensors, out[stepping.STATE][k],
-                                      out["sensordata"][k], lane.done, lane.every, self._qpos_at)
+                lane.samples.keep(model, out[stepping.STATE][k], out["sensordata"][k], lane.done,
+                                  lane.every)
                 lane.done += count
                 if lane.done < lane.nstep:
                     continue
             wall = time.perf_counter() - lane.started
-            finished.append(Finished(lane.key, None, None, wall, error) if error else
-                            Finished(lane.key, lane.qpos, lane.sensors, wall))
+            finished.append(Finished(lane.key, None, wall, error) if error else
+                            Finished(lane.key, lane.samples, wall))
             self._lanes[slot] = None
         return finished

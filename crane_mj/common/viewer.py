@@ -26,7 +26,7 @@ from crane_mj.rig.compiled import Rig
 RELEASE_KEYS = (257, 335)
 """GLFW key codes of Enter and the keypad's Enter: keys the stock viewer does not use."""
 RELEASE_KEY_NAME = "Enter"
-TROLLEY_FRAME = "trolley_frame_visual"
+TROLLEY_FRAME = "trolley_frame_collision"
 """The geom coloured by the bounce."""
 BOUNCE_RGBA = np.array([0.9, 0.12, 0.12, 1.0], dtype=np.float32)
 """The trolley's frame while the trolley is off the bridge (as in the rerun recording)."""

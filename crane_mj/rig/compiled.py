@@ -33,7 +33,8 @@ from crane_mj.common.errors import CraneError
 from crane_mj.rig import callback, cordlaw, generator, rigparams, variants
 
 REQUIRED: tuple[tuple[str, str, int], ...] = (
-    ("joint", "trolley_z", 0), ("joint", "weight_z", 0), ("joint", "roller_x", 0),
+    ("joint", "trolley_z", 0), ("joint", "weight_z", 0), ("joint", "weight_x", 0),
+    ("joint", "roller_x", 0),
     ("tendon", "cord", 0), ("tendon", "trolley_bridge", 0),
     ("actuator", cordlaw.ACTUATOR, 0),
     ("equality", "hook", 0), ("equality", "bilateral_contact", 0),
@@ -46,7 +47,7 @@ REQUIRED: tuple[tuple[str, str, int], ...] = (
     ("numeric", "section_height", 1), ("numeric", "gauge1_weight", 1),
     ("numeric", "gauge2_weight", 1),
     ("sensor", "contact_force", 1), ("sensor", "trolley_bridge_length", 1),
-    ("sensor", "trolley_acc", 3), ("sensor", "weight_acc", 3), ("sensor", "midspan_pos", 3),
+    ("sensor", "midspan_pos", 3),
     ("sensor", "trolley_z_pos", 1), ("sensor", "weight_z_pos", 1), ("sensor", "weight_x_pos", 1),
     ("sensor", "cord_length", 1), ("sensor", "weight_impact", 1),
     ("sensor", "gauge1_left", 1), ("sensor", "gauge1_right", 1),
@@ -110,9 +111,6 @@ class Rig:
     model: mujoco.MjModel
     data: mujoco.MjData
     variant: variants.Variant
-    gravity_m_s2: float
-    """Gravity of the model [m/s^2]: the at-rest reading of the vertical
-    accelerometers, subtracted to zero them."""
     params: rigparams.RigParams
     """The parameters the model was generated from (its ``rig_params`` text)."""
 
@@ -220,8 +218,7 @@ def make_rig(path: Path | str = generator.SCENE_PATH, variant: str = "nonlinear"
     apply_variant(model, chosen)
     callback.install(native)
     mjlog.route()
-    rig = Rig(model, mujoco.MjData(model), chosen, -float(model.opt.gravity[2]),
-              rigparams.of_model(model))
+    rig = Rig(model, mujoco.MjData(model), chosen, rigparams.of_model(model))
     rig.reset_held()
     return rig
 

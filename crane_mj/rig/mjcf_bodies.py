@@ -82,7 +82,6 @@ def _chain_xml(rig: RigParams) -> str:
             f'{pad}<body name="seg_{i}" pos="{pos}">',
             f"{pad}  {joint}",
             f'{pad}  <geom name="seg_{i}_collision" class="segment_collision" pos="{centre}"/>',
-            f'{pad}  <geom name="seg_{i}_visual" class="segment_visual" pos="{centre}"/>',
         ]
         if i == n // 2:
             lines += [
@@ -150,8 +149,6 @@ def worldbody_xml(impact_solref: tuple[float, float], rig: RigParams) -> str:
     <!-- the foundation plate on the floor, under the weight: the hook's thread is
          tied to it, and the weight strikes it if it falls that far -->
     <geom name="foundation_collision" class="collision" type="box"
-          {foundation}/>
-    <geom name="foundation_visual" class="visual" type="box"
           {foundation} material="dark_steel"/>
     <!-- the ground end of the damper_ground tendon, {num(DAMPER_LEVER_M)} m below midspan -->
     <site name="ground_anchor_site" pos="{vec(rig.span_m / 2, 0, -DAMPER_LEVER_M)}" size="0.003"/>
@@ -171,20 +168,16 @@ def worldbody_xml(impact_solref: tuple[float, float], rig: RigParams) -> str:
              solreflimit="{vec(*impact_solref)}" solimplimit="{impact_solimp()}"/>
       <!-- slide joints only: the rotational inertia is never used -->
       <inertial pos="0 0 0.02" mass="{num(rig.trolley_mass_kg)}" diaginertia="0.002 0.002 0.002"/>
-      <geom name="wheel_collision" class="collision" type="sphere" size="{num(r)}"/>
-      <geom name="wheel_visual" class="visual" type="sphere" size="{num(r)}" material="rubber"/>
+      <geom name="wheel_collision" class="collision" type="sphere" size="{num(r)}"
+            material="rubber"/>
       <!-- the frame, massless: the weight strikes it when it swings past the hanger -->
-      <geom name="trolley_frame_collision" class="collision" type="box" {frame}/>
-      <geom name="trolley_frame_visual" class="visual" type="box" {frame}
+      <geom name="trolley_frame_collision" class="collision" type="box" {frame}
             material="trolley_paint"/>
       <!-- the hanger, the bracket under the frame the cord hangs from: massless,
            its underside at the cord's top end, so the weight's top strikes it
            when the cord's length reaches zero -->
       <geom name="hanger_collision" class="collision" type="box"
-            {hanger}/>
-      <geom name="hanger_visual" class="visual" type="box"
             {hanger} material="dark_steel"/>
-      <site name="trolley_acc_site" pos="{vec(0, 0, FRAME_Z_M)}" size="0.006"/>
       <!-- the touch sensor sums the normal force of the trolley's contacts inside
            this sphere: the wheel's (a little larger than the wheel), not the
            hanger's, which lie beyond it -->
@@ -197,10 +190,8 @@ def worldbody_xml(impact_solref: tuple[float, float], rig: RigParams) -> str:
       <joint name="weight_x" type="slide" axis="1 0 0"/>
       <joint name="weight_z" type="slide" axis="0 0 1"/>
       <inertial pos="0 0 0" mass="{num(rig.weight_mass_kg)}" diaginertia="0.003 0.003 0.003"/>
-      <geom name="weight_collision" class="collision" type="cylinder" size="{weight_size}"/>
-      <geom name="weight_visual" class="visual" type="cylinder" size="{weight_size}"
+      <geom name="weight_collision" class="collision" type="cylinder" size="{weight_size}"
             material="weight_paint"/>
-      <site name="weight_acc_site" pos="0 0 0" size="0.006"/>
       <!-- the weight_impact touch sensor's volume: the cylinder with 2 mm to spare -->
       <site name="weight_impact_site" type="box" size="{impact_site}"/>
       <site name="cord_bottom_site" pos="{vec(0, 0, weight_half)}" size="0.003"/>

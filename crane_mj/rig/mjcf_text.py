@@ -97,17 +97,19 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
 
      Names are unique across element kinds: bodies are the parts (seg_i, roller,
      trolley, weight), joints their degrees of freedom (pin, bend_i, roller_x,
-     trolley_z, weight_x, weight_z); geoms end in _visual (class visual, group 2)
-     or _collision (class collision, group 3), sites in _site; sensors are named
+     trolley_z, weight_x, weight_z); geoms end in _visual (class visual: drawn) or
+     _collision (class collision: drawn and touched), all in group 2; sites in _site;
+     sensors are named
      for what they read. -->
 <mujoco model="crane_rig">
   <compiler angle="radian" autolimits="true"/>
   <!-- discrete integrator: the hinge springs and every constraint row implicit;
        PGS: half the cost of a step against Newton (benchmarks/drop_speed.py);
-       no autoreset: crane_mj reports a diverging run instead -->
+       no autoreset: crane_mj reports a diverging run instead; no constraint islands:
+       PGS does not use them, and finding them cost 4 % of a step (docs/scale.md) -->
   <option timestep="{num(rig.timestep_s)}" gravity="0 0 {gravity}" integrator="discrete"
           solver="PGS" cone="pyramidal">
-    <flag autoreset="disable"/>
+    <flag autoreset="disable" island="disable"/>
   </option>
   <!-- userdata: while the base moves, the step's gravity g - a_g [m/s^2] and 1, which
        crane_mj's mjcb_passive copies to the model (docs/shake.md, The base excitation) -->
@@ -141,17 +143,18 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     <!-- no geom collides by contype/conaffinity: the contacts are the explicit
          pairs; no mass from density: each mass is given -->
     <geom contype="0" conaffinity="0" density="0"/>
+    <!-- visual: drawn only; collision: drawn, and in the explicit contact pairs and
+         the distance sensors (one geom per part that touches: a twin of each would
+         cost MuJoCo 5 % of a step in kinematics, docs/model.md) -->
     <default class="visual">
       <geom group="2" contype="0" conaffinity="0"/>
-      <default class="segment_visual">
-        <geom type="box" size="{vec(seg / 2, half_b, half_h)}" material="steel"/>
-      </default>
     </default>
     <default class="collision">
-      <geom group="3" contype="0" conaffinity="0"/>
+      <geom group="2" contype="0" conaffinity="0"/>
       <default class="segment_collision">
         <!-- the bridge's mass, shared by its segments -->
-        <geom type="box" size="{vec(seg / 2, half_b, half_h)}" mass="{segment_mass}"/>
+        <geom type="box" size="{vec(seg / 2, half_b, half_h)}" mass="{segment_mass}"
+              material="steel"/>
       </default>
     </default>
     <default class="bend">
@@ -241,8 +244,10 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
              biasprm="{bias}"/>
   </actuator>
   <sensor>
-    <accelerometer name="trolley_acc" site="trolley_acc_site"/>
-    <accelerometer name="weight_acc" site="weight_acc_site"/>
+    <!-- no accelerometers: the trolley and the weight only translate, so crane_mj
+         reads their accelerations from their slide joints' velocities, step to
+         step, exactly what MuJoCo's accelerometer would read and at no cost to
+         a step (docs/stepping.md) -->
     <!-- the wheel's normal force [N]: 0 while the trolley is off the bridge -->
     <touch name="contact_force" site="wheel_touch_site"/>
     <framepos name="midspan_pos" objtype="site" objname="midspan_site"/>
@@ -257,9 +262,8 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
     <!-- the normal force of the weight's strikes [N], top or bottom -->
     <touch name="weight_impact" site="weight_impact_site"/>
     <!-- signed gaps [m], negative: the depth of an interpenetration, from the
-         collision geoms (a distance sensor on a body reads all its geoms: on the
-         trolley, the visual twins have their collision geoms' shapes, so none
-         reads a false penetration) -->
+         collision geoms (a distance sensor on a body reads all its geoms: the
+         trolley has only collision geoms) -->
     <distance name="gap_weight_trolley" geom1="weight_collision" body2="trolley"
               cutoff="{num(DISTANCE_CUTOFF_M)}"/>
     <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"

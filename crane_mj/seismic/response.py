@@ -167,8 +167,8 @@ class Ended:
         if self.done.error is not None:
             return self.done.error
         try:
-            run = stepping.recorded(self.rig, 1.0 / self.base.dt_s, 1, self.done.qpos,
-                                    self.done.sensors, self.done.wall_s)
+            run = stepping.recorded(self.rig, 1.0 / self.base.dt_s, 1, self.done.samples,
+                                    self.done.wall_s, ground_m_s2=_ground(self.base))
         except SimulationError as exc:
             return exc
         return _result(self.base, run)
