@@ -54,7 +54,7 @@ def check(campaign: Campaign, at_once: int) -> None:
     checked = 0.0
     for record in campaign.records:
         if campaign.duration_s is None:
-            length = runner.load(record.source, campaign.timestep_s, None).duration_s
+            length = runner.load(record.source, campaign.timestep_s, None).loaded.duration_s
             if length > checked:
                 check_memory(campaign, per_step, length, at_once, f"{record.key} ({length:g} s)")
                 checked = length

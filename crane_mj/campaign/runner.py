@@ -14,7 +14,7 @@ from __future__ import annotations
 import functools
 import math
 import threading
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -25,7 +25,7 @@ from crane_mj.rig import scenes
 from crane_mj.rig.compiled import Rig, make_rig
 from crane_mj.rig.rigparams import PAPER, RigParams
 from crane_mj.seismic import excitation, response, sources, spectra
-from crane_mj.seismic.motion import STANDARD_GRAVITY_M_S2
+from crane_mj.seismic.motion import STANDARD_GRAVITY_M_S2, GroundMotion
 
 OK, FAILED = "ok", "failed"
 """A row's status: the shake finished, or it raised (its message in ``error``)."""
@@ -74,10 +74,23 @@ def _rig(variant: str, params: RigParams) -> Rig:
     return rigs[variant, params]
 
 
+class Record(NamedTuple):
+    """A record as loaded, and on the step grid, baseline-corrected.
+
+    The grid motion (:func:`crane_mj.seismic.excitation.on_grid`) is what each
+    intensity scales.
+    """
+
+    loaded: sources.Loaded
+    grid: GroundMotion
+
+
 @functools.lru_cache(maxsize=8)
-def load(source: sources.Source, dt_s: float, duration_s: float | None) -> sources.Loaded:
+def load(source: sources.Source, dt_s: float, duration_s: float | None) -> Record:
     """The record at the rig's timestep ``dt_s`` [s], cached for its next intensities."""
-    return sources.load_motion(source, dt_s, duration_s)
+    loaded = sources.load_motion(source, dt_s, duration_s)
+    return Record(loaded, excitation.on_grid(loaded.motion, loaded.duration_s, dt_s,
+                                             loaded.baseline))
 
 
 @functools.cache
@@ -96,23 +109,24 @@ def intensity_g(base: excitation.BaseMotion, im: str, rig: RigParams = PAPER) ->
     return float(psa[0]) / STANDARD_GRAVITY_M_S2
 
 
-def _base(loaded: sources.Loaded, component: str, dt_s: float,
-          pga_g: float | None) -> excitation.BaseMotion:
-    """The base motion of ``loaded`` on the step grid ``dt_s`` [s] at design PGA ``pga_g`` [g]."""
-    return excitation.base_motion(loaded.motion, component, loaded.duration_s, dt_s, pga_g,
-                                  loaded.vertical_ratio, loaded.baseline)
+def _base(record: Record, component: str, pga_g: float | None) -> excitation.BaseMotion:
+    """The base motion of a :func:`load`-ed record at design PGA ``pga_g`` [g] (None: unscaled).
+
+    As ``excitation.base_motion`` of the record gives it, bit for bit.
+    """
+    return excitation.scaled(record.grid, component, pga_g, record.loaded.vertical_ratio)
 
 
 def unit_motion(record: RecordRef, component: str, duration_s: float | None, dt_s: float,
                 im: str, rig: RigParams = PAPER,
-                ) -> tuple[sources.Loaded, excitation.BaseMotion, float]:
-    """The record as loaded, its unscaled base motion and that motion's IM [g].
+                ) -> tuple[Record, excitation.BaseMotion, float]:
+    """The record as :func:`load` gives it, its unscaled base motion and that motion's IM [g].
 
     CraneError if the record cannot be loaded or its IM is not positive and
     finite (it could not be scaled to an intensity).
     """
     loaded = load(record.source, dt_s, duration_s)
-    unit = _base(loaded, component, dt_s, None)
+    unit = _base(loaded, component, None)
     value = intensity_g(unit, im, rig)
     if not (math.isfinite(value) and value > 0):
         raise CraneError(f"{record.key} ({unit.name}): its {im} is {value:g} g, so it cannot "
@@ -132,7 +146,7 @@ def prepare(spec: RunSpec) -> tuple[Rig, excitation.BaseMotion, dict[str, Any]]:
     loaded, unit, im = unit_motion(spec.record, spec.component, spec.duration_s, dt, spec.im,
                                    spec.rig)
     scale = spec.level_g / im
-    applied = _base(loaded, spec.component, dt, scale * unit.pga_g)
+    applied = _base(loaded, spec.component, scale * unit.pga_g)
     row: dict[str, Any] = {
         "record_key": spec.record.key,
         "record": applied.name,

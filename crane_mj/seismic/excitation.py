@@ -86,14 +86,24 @@ def base_motion(
 ) -> BaseMotion:
     """Resample, pad or cut, baseline-correct and scale ``motion`` to drive the base.
 
-    The motion is linearly interpolated onto t_j = j dt_s [s] over
-    [0, duration_s] (zero after its end), baseline-corrected
-    (:data:`BASELINE_DEGREE`) if ``baseline``, and scaled so that its PGA is
-    ``pga_g`` [g] exactly (unscaled if None). The horizontal direction gets
-    that motion, the vertical one ``vertical_ratio`` times it.
+    :func:`on_grid`, then :func:`scaled`: the motion is linearly interpolated
+    onto t_j = j dt_s [s] over [0, duration_s] (zero after its end),
+    baseline-corrected (:data:`BASELINE_DEGREE`) if ``baseline``, and scaled so
+    that its PGA is ``pga_g`` [g] exactly (unscaled if None). The horizontal
+    direction gets that motion, the vertical one ``vertical_ratio`` times it.
     """
     if component not in COMPONENTS:
         raise CraneError(f"unknown component {component!r}; allowed: {', '.join(COMPONENTS)}")
+    return scaled(on_grid(motion, duration_s, dt_s, baseline), component, pga_g, vertical_ratio)
+
+
+def on_grid(motion: GroundMotion, duration_s: float, dt_s: float,
+            baseline: bool = True) -> GroundMotion:
+    """``motion`` on the step grid t_j = j dt_s over [0, duration_s] [s], baseline-corrected.
+
+    The first half of :func:`base_motion`, the costly one: a campaign computes it
+    once per record and scales it to each intensity (:func:`scaled`).
+    """
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise CraneError(f"duration must be positive, got {duration_s}")
     memory.check_fits(duration_s / dt_s, BYTES_PER_STEP, f"a base motion of {duration_s:g} s")
@@ -102,20 +112,36 @@ def base_motion(
     acc = np.interp(t, motion.time_s, motion.acc_m_s2, right=0.0)
     try:
         grid = GroundMotion(motion.name, dt_s, acc, motion.source)
-        corrected = grid.baseline_corrected(BASELINE_DEGREE) if baseline else grid
-        if pga_g is not None:
-            corrected = corrected.scaled_to_pga(pga_g)
+        return grid.baseline_corrected(BASELINE_DEGREE) if baseline else grid
     except GroundMotionError as exc:
         raise CraneError(str(exc)) from None
+
+
+def scaled(grid: GroundMotion, component: str, pga_g: float | None = None,
+           vertical_ratio: float = VERTICAL_TO_HORIZONTAL) -> BaseMotion:
+    """The base motion of a motion :func:`on_grid`, scaled to PGA ``pga_g`` [g] (None: as is).
+
+    The second half of :func:`base_motion`: ``component`` says which directions
+    move, the vertical one at ``vertical_ratio`` times the horizontal.
+    """
+    if component not in COMPONENTS:
+        raise CraneError(f"unknown component {component!r}; allowed: {', '.join(COMPONENTS)}")
+    corrected = grid
+    if pga_g is not None:
+        try:
+            corrected = grid.scaled_to_pga(pga_g)
+        except GroundMotionError as exc:
+            raise CraneError(str(exc)) from None
     applied = np.asarray(corrected.acc_m_s2)
+    n = applied.size
     zero = np.zeros(n)
     vertical = component in ("vertical", "both")
     horizontal = component in ("horizontal", "both")
     return BaseMotion(
-        name=motion.name,
+        name=grid.name,
         source=corrected.source,
         component=component,
-        dt_s=dt_s,
+        dt_s=grid.dt_s,
         vertical_m_s2=vertical_ratio * applied if vertical else zero,
         horizontal_m_s2=applied.copy() if horizontal else zero,
         pga_g=corrected.pga_g,
