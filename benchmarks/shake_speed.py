@@ -20,7 +20,9 @@ equilibrium, each round running every case once):
   ``xfrc_applied``, built per chunk as ``advance`` built it, in the same
   ``rollout`` chunks (kept here only as the comparison);
 - bare ``mj_step``: the same model without a callback (the cord law made
-  MuJoCo's affine bias, the linear cord), no recording: the engine's own cost.
+  MuJoCo's affine bias, the linear cord), no recording: the engine's own cost,
+  with MuJoCo's own clock for its stage timers, and with the zero clock the
+  native callbacks bring (:mod:`crane_mj.common.clock`).
 
 The machine's load average is printed: on a shared machine the wall-time
 figures move with it, the CPU-time ones much less.
@@ -110,18 +112,22 @@ def step_costs(repeats: int = 5) -> dict[str, float]:
     def body_forces() -> None:
         _body_force_advance(rig.model, rig.data, ground)
 
-    def bare_step() -> None:
+    def bare_step(own_clock: bool) -> None:
         mujoco.set_mjcb_act_bias(None)
-        passive = mujoco.get_mjcb_passive()
+        passive, zero = mujoco.get_mjcb_passive(), mujoco.get_mjcb_time()
         mujoco.set_mjcb_passive(None)
+        if own_clock:
+            mujoco.set_mjcb_time(None)
         try:
             mujoco.mj_step(bare.model, bare.data, STEPS)
         finally:
             callback.install(None)
             mujoco.set_mjcb_passive(passive)
+            mujoco.set_mjcb_time(zero)
 
     cases = (("drop", drop, rig), ("shake", shake, rig), ("shake, body forces", body_forces, rig),
-             ("bare mj_step", bare_step, bare))
+             ("bare mj_step", lambda: bare_step(True), bare),
+             ("bare, zero clock", lambda: bare_step(False), bare))
     costs = {name: float("inf") for name, _, _ in cases}
     for _ in range(repeats):  # rounds of every case, so a change of load falls on all alike
         for name, fn, r in cases:
