@@ -14,7 +14,7 @@ For each of the paper's four variants, the four comparison criteria
   EI, so that the beam's linear statics under the held loads is the paper's
   69.3 mm): with the cord law its start is then static, like the replica's
   chain (for the linear-cord variant it is scaled to 69.3 mm as always),
-- the MuJoCo replica (an 11-segment hinged chain, :func:`crane_mj.common.stepping.drop`),
+- the MuJoCo replica (an 11-segment hinged chain, :func:`crane_mj.common.runs.drop`),
 
 all over 3 s from the paper's held state, sampled at params.SAMPLE_RATE_HZ;
 plus X1(0), the RMS difference between the replica's midspan history and each
@@ -34,7 +34,7 @@ from functools import partial
 
 import numpy as np
 
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.paper import criteria, modal_reference, reference
 from crane_mj.rig import compiled, variants
 from crane_mj.rig import params as P
@@ -59,7 +59,7 @@ def _row(name: str, crit: dict[str, float], x1_0: float, rms: float | None, wall
 
 
 def _print_reference(name: str, r: reference.ReferenceResult, wall: float,
-                     replica: stepping.Run, window: np.ndarray) -> None:
+                     replica: runs.Run, window: np.ndarray) -> None:
     """Print one reference's row: criteria, X1(0), RMS midspan difference to the replica."""
     if r.time_s.size != replica.time.size or np.max(np.abs(r.time_s - replica.time)) > 1e-9:
         raise RuntimeError("reference and replica are not sampled at the same times")
@@ -81,7 +81,7 @@ def main(selected: tuple[str, ...] = VARIANTS) -> None:
               f"reference midspan, RMS over the first {RMS_WINDOW_S:g} s / reference's range)")
         print(header, flush=True)
         replica, wall_replica = _timed(
-            lambda v=variant: stepping.drop(compiled.make_rig(variant=v), DURATION_S))
+            lambda v=variant: runs.drop(compiled.make_rig(variant=v), DURATION_S))
         window = replica.time <= RMS_WINDOW_S + 1e-12
         add = partial(_print_reference, replica=replica, window=window)
         lumped, wall = _timed(lambda v=variant: reference.simulate(v, DURATION_S))

@@ -9,7 +9,7 @@ import time
 
 import mujoco
 
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.rig import compiled
 from crane_mj.rig.variants import VARIANTS
 
@@ -18,7 +18,7 @@ def main(repeats: int = 5) -> None:
     """Print the best of ``repeats`` drop timings per variant."""
     for variant in VARIANTS:
         r = compiled.make_rig(variant=variant)
-        best = min(stepping.drop(r, 3.0).wall_time_s for _ in range(repeats))
+        best = min(runs.drop(r, 3.0).wall_time_s for _ in range(repeats))
         steps = round(3.0 / r.model.opt.timestep)
         print(f"{variant:17s} 3 s drop: {best * 1e3:7.1f} ms wall, {steps / best:9.0f} steps/s, "
               f"{3.0 / best:5.1f}x real time")

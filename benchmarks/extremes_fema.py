@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.common.errors import CraneError
 from crane_mj.rig import params as P
 from crane_mj.rig.compiled import make_rig
@@ -47,7 +47,7 @@ def one(job: tuple[int, float, str, bool]) -> dict[str, Any]:
         rig.reset_hanging()
         ground = np.column_stack([base.horizontal_m_s2, np.zeros_like(base.vertical_m_s2),
                                   base.vertical_m_s2])
-        run = stepping.run(rig, base.duration_s, 1.0 / base.dt_s, ground, guard=False)
+        run = runs.run(rig, base.duration_s, 1.0 / base.dt_s, ground, guard=False)
         row["struck"] = bool(np.min(run.gaps["gap_weight_trolley"]) <= 0.0)
         return row
     try:

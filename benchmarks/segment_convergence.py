@@ -33,7 +33,7 @@ from typing import Any
 
 import mujoco
 
-from crane_mj.common import stepping
+from crane_mj.common import runs, stepping
 from crane_mj.paper import criteria
 from crane_mj.rig import callback, compiled, generator, rigparams, variants
 from crane_mj.rig import params as P
@@ -69,7 +69,7 @@ def motions(dt_s: float) -> dict[str, excitation.BaseMotion]:
 def drop_criteria(scene: Path, variant: str) -> dict[str, float]:
     """The four criteria of a 3 s drop of ``variant``, every step sampled."""
     rig = compiled.make_rig(scene, variant)
-    run = stepping.drop(rig, DROP_S, 1.0 / rig.model.opt.timestep)
+    run = runs.drop(rig, DROP_S, 1.0 / rig.model.opt.timestep)
     return criteria.criteria(run.time, run.bridge, run.trolley_acc, run.weight_acc,
                              run.bounce > 0)
 

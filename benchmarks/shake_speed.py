@@ -39,7 +39,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from crane_mj.common import stepping
+from crane_mj.common import runs, stepping
 from crane_mj.rig import callback, compiled, cordlaw
 from crane_mj.rig.variants import VARIANTS
 from crane_mj.seismic import excitation, response, sources
@@ -53,7 +53,7 @@ def real_time_factors(motion, dt: float, repeats: int = 3) -> None:
     """Best-of-``repeats`` real-time factors of each variant's drop and shake."""
     for variant in VARIANTS:
         r = compiled.make_rig(variant=variant)
-        drop = min(stepping.drop(r, DROP_S).wall_time_s for _ in range(repeats))
+        drop = min(runs.drop(r, DROP_S).wall_time_s for _ in range(repeats))
         best_sim = best_total = float("inf")
         for _ in range(repeats):
             start = time.perf_counter()

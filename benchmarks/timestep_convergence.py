@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.paper import criteria
 from crane_mj.rig import compiled
 
@@ -23,7 +23,7 @@ def figures(variant: str, timestep: float) -> dict[str, float]:
     """The criteria and peaks of a 3 s drop of ``variant`` at ``timestep`` [s]."""
     r = compiled.make_rig(variant=variant)
     r.model.opt.timestep = timestep
-    run = stepping.drop(r, 3.0, sample_rate_hz=1.0 / timestep)
+    run = runs.drop(r, 3.0, sample_rate_hz=1.0 / timestep)
     out = {"peak_bridge_mm": float(np.abs(run.bridge).max() * 1e3),
            "peak_cord_n": float(run.cord_tension.max()),
            "first_wave_mm": criteria.bridge_first_wave_amplitude_mm(run.time, run.bridge),

@@ -14,7 +14,7 @@ import pytest
 
 from crane_mj.campaign import batch, executors, runner
 from crane_mj.campaign.definition import Campaign, LimitState, RecordRef
-from crane_mj.common import basegravity, stepping, threads
+from crane_mj.common import basegravity, runs, stepping, threads
 from crane_mj.common.errors import CraneError, InterpenetrationError, SimulationDivergedError
 from crane_mj.rig import callback
 from crane_mj.rig.compiled import make_rig
@@ -40,7 +40,7 @@ def _sine(freq_hz: float, amplitude_m_s2: float, duration_s: float) -> excitatio
 
 def _assert_same(one: response.ShakeResult, many: response.ShakeResult, rig) -> None:
     """Every channel of the Run and every key of the summary equal (but the wall time)."""
-    for f in dataclasses.fields(stepping.Run):
+    for f in dataclasses.fields(runs.Run):
         value = getattr(one.run, f.name)
         if isinstance(value, np.ndarray):
             assert np.array_equal(value, getattr(many.run, f.name)), f.name
@@ -149,10 +149,10 @@ def test_gravity_restored_and_drops_untouched() -> None:
         response.shake(rig, _sine(20.0, 1e5, 0.1))
     assert np.array_equal(rig.model.opt.gravity, g)
     basegravity.install_native()
-    with_callback = stepping.drop(rig, 0.2)
+    with_callback = runs.drop(rig, 0.2)
     mujoco.set_mjcb_passive(None)
-    without = stepping.drop(rig, 0.2)
-    for f in dataclasses.fields(stepping.Run):
+    without = runs.drop(rig, 0.2)
+    for f in dataclasses.fields(runs.Run):
         value = getattr(with_callback, f.name)
         if isinstance(value, np.ndarray):
             assert np.array_equal(value, getattr(without, f.name)), f.name

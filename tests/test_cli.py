@@ -12,7 +12,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from crane_mj import cli
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.rig import params as P
 
 
@@ -29,8 +29,8 @@ def test_json_schema(drop_files: dict[str, Path]) -> None:
     doc = json.loads(drop_files["json"].read_text())
     for key in ("sim_time_s", "wall_time_s", "steps", "timestep_s", "channels", "peaks"):
         assert key in doc
-    assert doc["channels"] == list(stepping.CHANNELS)
-    assert set(doc["peaks"]) == set(stepping.CHANNELS) - {"time_s"}
+    assert doc["channels"] == list(runs.CHANNELS)
+    assert set(doc["peaks"]) == set(runs.CHANNELS) - {"time_s"}
     assert doc["sim_time_s"] == pytest.approx(0.5)
     # every step to the last sample, and the one leaving it (its sensors)
     assert doc["steps"] == round(0.5 / doc["timestep_s"]) + 1
@@ -40,7 +40,7 @@ def test_json_schema(drop_files: dict[str, Path]) -> None:
 def test_csv_schema(drop_files: dict[str, Path]) -> None:
     with open(drop_files["csv"]) as handle:
         rows = list(csv.reader(handle))
-    assert rows[0] == list(stepping.CHANNELS)
+    assert rows[0] == list(runs.CHANNELS)
     assert len(rows) == 1 + round(0.5 * P.SAMPLE_RATE_HZ) + 1  # over 0.5 s, both ends
     first = dict(zip(rows[0], map(float, rows[1]), strict=True))
     assert first["bridge_mm"] == pytest.approx(-69.3, abs=0.01)
@@ -52,7 +52,7 @@ def test_csv_schema(drop_files: dict[str, Path]) -> None:
 def test_recording_holds_channels_and_scene(drop_files: dict[str, Path]) -> None:
     store = RrdReader(str(drop_files["rrd"])).stream().collect()
     text = str(store.summary())
-    for name in stepping.CHANNELS[1:]:
+    for name in runs.CHANNELS[1:]:
         assert f"/{name} " in text, name
     for entity in ("/rig/trolley/trolley_frame_collision", "/rig/weight/weight_collision",
                    "/rig/seg_10/seg_10_collision", "/rig/cord", "/rig/world/guide_rope_0_visual",

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.rig import compiled, cordlaw, generator, variants
 from crane_mj.rig import params as P
 from crane_mj.rig.cordlaw import CordLaw, Mode
@@ -89,7 +89,7 @@ def test_recorded_tension_is_the_applied_force(other_model: Path, variant: str) 
     rig's law."""
     rig = compiled.make_rig(other_model, variant)
     assert CordLaw.from_model(rig.model) == OTHER
-    run = stepping.drop(rig, 0.3)
+    run = runs.drop(rig, 0.3)
     act = rig.model.actuator(cordlaw.ACTUATOR).id
     data = mujoco.MjData(rig.model)
     applied = np.empty(len(run.time))

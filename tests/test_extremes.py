@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.common.errors import InterpenetrationError
 from crane_mj.rig import generator, mjcf_text
 from crane_mj.rig import params as P
@@ -56,7 +56,7 @@ def test_without_the_impact_contact_the_weight_passes_and_the_guard_says_so() ->
     with pytest.raises(InterpenetrationError, match=r"t = \d+\.\d+ s: weight and trolley"):
         response.shake(rig, base)
     rig.reset_hanging()
-    run = stepping.run(rig, 6.0, 1.0 / H, np.column_stack(
+    run = runs.run(rig, 6.0, 1.0 / H, np.column_stack(
         [base.horizontal_m_s2, np.zeros_like(base.vertical_m_s2), base.vertical_m_s2]),
         guard=False)
     assert np.min(run.gaps["gap_weight_trolley"]) < -0.02  # through the hanger and the frame
@@ -69,7 +69,7 @@ def test_the_drop_never_brings_the_weight_near_the_trolley(variant: str) -> None
     The weight never comes within the gap sensors' 100 mm of the trolley or the
     foundation, and no contact force acts on it.
     """
-    run = stepping.drop(make_rig(variant=variant), 3.0)
+    run = runs.drop(make_rig(variant=variant), 3.0)
     assert np.all(run.gaps["gap_weight_trolley"] == mjcf_text.DISTANCE_CUTOFF_M)
     assert np.all(run.gaps["gap_weight_foundation"] == mjcf_text.DISTANCE_CUTOFF_M)
     assert np.max(run.weight_impact) == 0.0

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from mujoco import batch, rollout
 
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.rig import callback, compiled, native
 from crane_mj.rig.cordlaw import CordLaw, Mode
 
@@ -69,18 +69,18 @@ def test_native_and_python_callbacks_agree(law: CordLaw, mode: Mode) -> None:
     assert np.any(py != 0.0)
 
 
-def _drop(variant: str, native_callback: bool) -> stepping.Run:
+def _drop(variant: str, native_callback: bool) -> runs.Run:
     r = compiled.make_rig(variant=variant)
     callback.install(native=native_callback)
     assert callback.installed() == ("native" if native_callback else "python")
-    return stepping.drop(r, 0.5)
+    return runs.drop(r, 0.5)
 
 
 @pytest.mark.parametrize("variant", ["nonlinear", "linear"])
 def test_runs_are_bit_identical(variant: str) -> None:
     py, nat = _drop(variant, False), _drop(variant, True)
     compared = 0
-    for f in dataclasses.fields(stepping.Run):
+    for f in dataclasses.fields(runs.Run):
         a, b = getattr(py, f.name), getattr(nat, f.name)
         if isinstance(a, np.ndarray):
             assert np.array_equal(a, b), f.name

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.common.errors import SimulationDivergedError
 from crane_mj.rig import callback, compiled, cordlaw
 from crane_mj.rig import params as P
@@ -16,8 +16,8 @@ SLACK = cordlaw.Mode.LAW_SLACK
 
 
 @pytest.fixture(scope="module")
-def drop_run() -> stepping.Run:
-    return stepping.drop(compiled.make_rig(), 1.0)
+def drop_run() -> runs.Run:
+    return runs.drop(compiled.make_rig(), 1.0)
 
 
 def test_cord_law_sample_points() -> None:
@@ -84,7 +84,7 @@ def test_bilateral_contact_stiffness() -> None:
     assert abs(pushing) / compression == pytest.approx(P.CONTACT_STIFFNESS_N_M, rel=0.02)
     # after the release it pulls: the trolley never leaves the bridge by more than
     # the spring's stretch under that pull (measured: 8.3 N, 0.83 um)
-    run = stepping.drop(compiled.make_rig(variant="linear"), 0.5)
+    run = runs.drop(compiled.make_rig(variant="linear"), 0.5)
     pull = -float(np.min(run.contact_force))
     gap = float(np.max(run.trolley - run.bridge))
     print(f"bilateral pull {pull:.1f} N, largest gap {gap * 1e6:.2f} um")
@@ -96,7 +96,7 @@ def test_held_state_is_static() -> None:
     """With the hook on, nothing moves by more than 0.1 mm over 1 s, the bridge
     sits at the paper's 69.3 mm, and the zeroed accelerometers read 0."""
     r = compiled.make_rig()
-    run = stepping.run(r, 1.0)
+    run = runs.run(r, 1.0)
     for name in ("bridge", "trolley", "weight"):
         drift = np.abs(getattr(run, name) - getattr(run, name)[0]).max()
         assert drift < 1e-4, name
@@ -106,14 +106,14 @@ def test_held_state_is_static() -> None:
     assert run.strain_gauge_1[-1] == pytest.approx(run.strain_gauge_2[-1], rel=0.01)
 
 
-def test_release_bounces_and_contact_never_pulls(drop_run: stepping.Run) -> None:
+def test_release_bounces_and_contact_never_pulls(drop_run: runs.Run) -> None:
     assert drop_run.bounce.sum() > 10
     assert drop_run.contact_force.min() >= 0.0
     # while bouncing the contact carries nothing
     assert np.all(drop_run.contact_force[drop_run.bounce > 0] == 0.0)
 
 
-def test_strain_matches_beam_theory_in_held_state(drop_run: stepping.Run) -> None:
+def test_strain_matches_beam_theory_in_held_state(drop_run: runs.Run) -> None:
     """Quarter-span bending moment of a simply supported beam under the held
     loads: M = (P/2)(L/4) + w L^2 * 3/32; strain = M (h/2) / EI, within 2%
     (the chain's large deflection shortens the lever arms slightly)."""
@@ -135,7 +135,7 @@ def test_divergence_names_the_time() -> None:
     # detected after the first step of the run: 101 steps from the release
     at = 101 * r.model.opt.timestep
     with pytest.raises(SimulationDivergedError, match=rf"diverged at t = {at:.6f} s"):
-        stepping.run(r, 0.1)
+        runs.run(r, 0.1)
 
 
 def test_callback_is_the_installed_one() -> None:
@@ -147,14 +147,14 @@ def test_constraint_islands_are_off_and_change_only_rounding() -> None:
     """The model disables MuJoCo's island discovery, which PGS does not use: a 2 s drop
     with it back on is the same run to rounding (measured: 1.4e-12 m on the bridge,
     1e-8 of the trolley's acceleration peak, which the stiff contact amplifies)."""
-    runs = []
+    drops = []
     for islands in (False, True):
         r = compiled.make_rig()
         assert r.model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
         if islands:
             r.model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
-        runs.append(stepping.drop(r, 2.0))
-    off, on = runs
+        drops.append(runs.drop(r, 2.0))
+    off, on = drops
     for name in ("bridge", "trolley", "weight"):
         assert np.max(np.abs(getattr(off, name) - getattr(on, name))) < 1e-10, name
     for name in ("trolley_acc", "weight_acc", "contact_force"):

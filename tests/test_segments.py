@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.common.errors import CraneError
 from crane_mj.paper import criteria
 from crane_mj.rig import compiled, cordlaw, generator, mjcf_text, variants
@@ -66,7 +66,7 @@ def test_a_rig_of_7_segments_is_valid_and_held_static(tmp_path: Path) -> None:
     assert scratch.site("midspan_site").xpos[0] == pytest.approx(P.SPAN_M / 2, abs=1e-12)
 
     rig = compiled.make_rig(scene, "nonlinear")
-    run = stepping.run(rig, 1.0)
+    run = runs.run(rig, 1.0)
     for name in ("bridge", "trolley", "weight"):
         assert np.abs(getattr(run, name) - getattr(run, name)[0]).max() < 1e-4, name
     assert run.bridge[-1] == pytest.approx(-P.HELD_BRIDGE_DEFLECTION_M, abs=5e-5)
@@ -81,7 +81,7 @@ def test_a_rig_of_7_segments_is_valid_and_held_static(tmp_path: Path) -> None:
 
 def _drop_criteria(scene: Path, variant: str) -> dict[str, float]:
     rig = compiled.make_rig(scene, variant)
-    run = stepping.drop(rig, 3.0, 1.0 / rig.model.opt.timestep)
+    run = runs.drop(rig, 3.0, 1.0 / rig.model.opt.timestep)
     return criteria.criteria(run.time, run.bridge, run.trolley_acc, run.weight_acc,
                              run.bounce > 0)
 

@@ -15,7 +15,7 @@ import scipy.signal
 from rerun.chunk import RrdReader
 
 from crane_mj import cli
-from crane_mj.common import basegravity, stepping
+from crane_mj.common import basegravity, runs, stepping
 from crane_mj.paper import reference
 from crane_mj.rig import params as P
 from crane_mj.rig.compiled import make_rig
@@ -201,7 +201,7 @@ def test_rig_accelerations_are_mujocos_accelerometers(tmp_path: Path, variant: s
     for motion in (None, ground):
         n = 7500 if motion is None else ground.shape[0]
         samples = stepping.advance(rig.model, rig.data, n, 1, motion)
-        run = stepping.recorded(rig, 1.0 / H, 1, samples, 0.0, ground_m_s2=motion)
+        run = runs.recorded(rig, 1.0 / H, 1, samples, 0.0, ground_m_s2=motion)
         for body, channel in (("trolley", run.trolley_acc), ("weight", run.weight_acc)):
             sensor = rig.model.sensor(f"{body}_accelerometer").adr[0] + 2
             zeroed = samples.sensors[:, sensor] - rig.params.gravity_m_s2

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from crane_mj.common import stepping
+from crane_mj.common import runs, stepping
 from crane_mj.rig import compiled
 
 
@@ -31,16 +31,16 @@ def test_advance_equals_the_step_loop(monkeypatch: pytest.MonkeyPatch, every: in
     """Bit for bit, across rollout chunk boundaries (chunks of 7 steps here),
     with the hook released (the equality's state is carried through)."""
     monkeypatch.setattr(stepping, "CHUNK_STEPS", 7)
-    runs = []
+    both = []
     for use_rollout in (True, False):
         r = compiled.make_rig()
         r.release()
         if use_rollout:
             s = stepping.advance(r.model, r.data, 40, every)
-            runs.append((s.qpos, s.qvel, s.qvel_after, s.sensors))
+            both.append((s.qpos, s.qvel, s.qvel_after, s.sensors))
         else:
-            runs.append(_plain_loop(r, 40, every))
-    for fast, plain in zip(runs[0], runs[1], strict=True):
+            both.append(_plain_loop(r, 40, every))
+    for fast, plain in zip(both[0], both[1], strict=True):
         np.testing.assert_array_equal(fast, plain)
 
 
@@ -56,7 +56,7 @@ def test_divergence_names_the_first_bad_step(tmp_path, monkeypatch, capfd) -> No
     mujoco.mj_step(r.model, r.data, 225)
     r.data.qvel[:] = 1e3
     with pytest.raises(stepping.SimulationDivergedError) as caught:
-        stepping.run(r, 1.0)
+        runs.run(r, 1.0)
     message = str(caught.value)
     named = float(re.search(r"at t = (\S+) s", message).group(1))
     mujoco_start = float(re.search(r"Time = (\d+\.\d+)", message).group(1))

@@ -12,7 +12,7 @@ import mujoco
 
 from crane_mj.campaign import runner
 from crane_mj.campaign.definition import Campaign
-from crane_mj.common import memory, stepping
+from crane_mj.common import memory, runs
 from crane_mj.rig import scenes
 from crane_mj.rig.compiled import make_rig
 from crane_mj.seismic import excitation
@@ -21,11 +21,11 @@ from crane_mj.seismic import excitation
 def run_bytes_per_step(model: mujoco.MjModel) -> int:
     """Memory of one run per step of the model's timestep [bytes].
 
-    The shake records every step (:func:`crane_mj.common.stepping.bytes_per_sample`)
+    The shake records every step (:func:`crane_mj.common.runs.bytes_per_sample`)
     and drives it with the base motion's arrays
     (:data:`crane_mj.seismic.excitation.BYTES_PER_STEP`).
     """
-    return stepping.bytes_per_sample(model) + excitation.BYTES_PER_STEP
+    return runs.bytes_per_sample(model) + excitation.BYTES_PER_STEP
 
 
 def check_memory(campaign: Campaign, bytes_per_step: int, duration_s: float, at_once: int,
@@ -35,8 +35,8 @@ def check_memory(campaign: Campaign, bytes_per_step: int, duration_s: float, at_
     :func:`crane_mj.common.memory.check_fits`: half the memory available now.
     """
     steps = round(duration_s / campaign.timestep_s) + 1
-    runs = f", {at_once} runs at once" if at_once > 1 else ""
-    memory.check_fits(steps, at_once * bytes_per_step, f"{what}{runs}")
+    together = f", {at_once} runs at once" if at_once > 1 else ""
+    memory.check_fits(steps, at_once * bytes_per_step, f"{what}{together}")
 
 
 def check(campaign: Campaign, at_once: int) -> None:

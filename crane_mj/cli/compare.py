@@ -16,7 +16,7 @@ from typing import Any
 from crane_mj.campaign import definition, executors
 from crane_mj.cli import argtypes
 from crane_mj.cli.campaign import out_dir, workers_count
-from crane_mj.common import memory, outputs, stepping
+from crane_mj.common import memory, outputs, runs
 from crane_mj.common.errors import CraneError, SimulationError
 from crane_mj.rig import registry
 from crane_mj.rig.compiled import make_rig
@@ -71,7 +71,7 @@ def preflight(records: list[definition.RecordRef], duration_s: float | None,
     model = make_rig(variant="nonlinear").model
     dt = float(model.opt.timestep)
     longest = max(compare.load(r.source, dt, duration_s).duration_s for r in records)
-    per_step = stepping.bytes_per_sample(model) + excitation.BYTES_PER_STEP
+    per_step = runs.bytes_per_sample(model) + excitation.BYTES_PER_STEP
     memory.check_fits(longest / dt, workers * per_step,
                       f"runs of {longest:g} s, {workers} at once")
 

@@ -41,7 +41,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> None:
     """Release the held rig, write the recording and the files asked for, print the summary."""
-    from crane_mj.common import events, stepping
+    from crane_mj.common import events, runs, stepping
     from crane_mj.rig import compiled
 
     rrd = DEFAULT_DROP_RRD if args.rrd is None else args.rrd
@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> None:
             f"{1 / criteria.MIN_SAMPLE_RATE_HZ:g} s)")
     every = stepping.steps_per_sample(the_rig.model.opt.timestep, args.rate)
     recording.channel_every(the_rig.model.opt.timestep, args.rrd_rate)
-    full = stepping.drop(the_rig, args.duration, step_rate)
+    full = runs.drop(the_rig, args.duration, step_rate)
     four = criteria.criteria(full.time, full.bridge, full.trolley_acc, full.weight_acc,
                              full.bounce > 0) if args.duration >= DURATION_S else None
     run = full.every(every)

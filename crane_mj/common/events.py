@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crane_mj.common.stepping import Run
+from crane_mj.common.runs import Run
 from crane_mj.paper import criteria
 from crane_mj.seismic.response import episodes
 
@@ -107,6 +107,6 @@ def extract(
 
 
 def of_run(run: Run, release: bool = False) -> list[Event]:
-    """:func:`extract` on a :class:`~crane_mj.common.stepping.Run` (every step of it)."""
+    """:func:`extract` on a :class:`~crane_mj.common.runs.Run` (every step of it)."""
     return extract(run.time, run.bounce > 0, run.cord_tension, run.weight_impact, run.gaps,
                    release)

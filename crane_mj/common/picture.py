@@ -19,7 +19,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from crane_mj.common import stepping  # noqa: E402
+from crane_mj.common import runs  # noqa: E402
 from crane_mj.common.appearance import VISUAL_GROUP, geom_rgba  # noqa: E402
 from crane_mj.rig import compiled
 
@@ -61,7 +61,7 @@ def _draw(ax: plt.Axes, model: mujoco.MjModel, qpos: np.ndarray, alpha: float, l
 def draw(path: Path) -> None:
     """Write the picture to ``path``."""
     the_rig = compiled.make_rig()
-    run = stepping.drop(the_rig, 1.5)
+    run = runs.drop(the_rig, 1.5)
     top = int(np.argmax(run.trolley))
     fig, (ax, ts) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [3, 2]})
     _draw(ax, the_rig.model, run.qpos[0], 1.0, "held (hook on)")

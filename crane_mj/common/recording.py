@@ -31,7 +31,7 @@ from crane_mj.common import stepping
 from crane_mj.common.appearance import VISUAL_GROUP, geom_rgba
 from crane_mj.common.errors import CraneError
 from crane_mj.common.events import Event
-from crane_mj.common.stepping import Run
+from crane_mj.common.runs import Run
 from crane_mj.rig.compiled import Rig
 
 SERIES: dict[str, tuple[str, ...]] = {

@@ -11,7 +11,7 @@ and each is checked after every call as :func:`crane_mj.common.stepping.advance`
 checks a chunk: its samples are bit for bit those of the one-run path
 (tests/test_batch.py), and a run that diverges fails alone. Both callbacks
 must be native (the batch refuses Python ones): they are installed before
-every step (:func:`unavailable`). Units as in ``stepping``.
+every step (:func:`unavailable`). Units as in :mod:`crane_mj.common.stepping`.
 See ``docs/scale.md`` (Threads and batches).
 """
 

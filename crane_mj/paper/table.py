@@ -84,10 +84,10 @@ def run_job(job: tuple[str, str, float, RigParams]) -> SolverRun:
     source, variant, duration_s, rig = job
     start = time.perf_counter()
     if source == "replica":
-        from crane_mj.common import stepping
+        from crane_mj.common import runs
         from crane_mj.rig import compiled, scenes
 
-        run = stepping.drop(compiled.make_rig(scenes.scene(rig), variant), duration_s)
+        run = runs.drop(compiled.make_rig(scenes.scene(rig), variant), duration_s)
         return _record(source, variant, run.time, run.bridge, run.trolley_acc, run.weight_acc,
                        run.bounce > 0, time.perf_counter() - start, run.cord_tension,
                        run.weight_impact)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from crane_mj.campaign.definition import RecordRef
-from crane_mj.common import stepping
+from crane_mj.common import runs
 from crane_mj.common.errors import SimulationError
 from crane_mj.rig.compiled import Rig, make_rig
 from crane_mj.seismic import excitation, modal, response, sources
@@ -91,7 +91,7 @@ def base_of(job: Job, dt_s: float) -> excitation.BaseMotion:
                                   job.pga_g, loaded.vertical_ratio, loaded.baseline)
 
 
-def rsa_peaks(base: excitation.BaseMotion, run: stepping.Run) -> dict[str, float]:
+def rsa_peaks(base: excitation.BaseMotion, run: runs.Run) -> dict[str, float]:
     """The response-spectrum (CQC) estimates of the three peaks.
 
     Midspan: the lumped model's CQC of X1 relative to the base and to the

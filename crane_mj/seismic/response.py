@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from crane_mj.common import stepping, threads
+from crane_mj.common import runs, threads
 from crane_mj.common.errors import SimulationError
 from crane_mj.paper import criteria
 from crane_mj.rig.compiled import Rig
@@ -65,7 +65,7 @@ class ShakeResult:
     displacement at the ``run.qpos`` times, n x 3 [m]. ``base``: the motion.
     """
 
-    run: stepping.Run
+    run: runs.Run
     base: BaseMotion
     ground_x_m_s2: np.ndarray
     ground_z_m_s2: np.ndarray
@@ -78,7 +78,7 @@ def _ground(base: BaseMotion) -> np.ndarray:
     return np.column_stack([ax, np.zeros_like(ax), az])
 
 
-def _result(base: BaseMotion, run: stepping.Run) -> ShakeResult:
+def _result(base: BaseMotion, run: runs.Run) -> ShakeResult:
     return ShakeResult(run, base, base.horizontal_m_s2, base.vertical_m_s2, base.displacement_m())
 
 
@@ -93,7 +93,7 @@ def shake(rig: Rig, base: BaseMotion) -> ShakeResult:
     try:
         model.opt.timestep = base.dt_s
         rig.reset_hanging()
-        run = stepping.run(rig, base.duration_s, 1.0 / base.dt_s, _ground(base))
+        run = runs.run(rig, base.duration_s, 1.0 / base.dt_s, _ground(base))
     finally:
         model.opt.timestep = nominal_timestep
     return _result(base, run)
@@ -138,7 +138,7 @@ class Shakes:
         if base.dt_s != model.opt.timestep:
             raise ValueError(f"{base.name}: its step {base.dt_s} s is not the model's "
                              f"{model.opt.timestep} s")
-        every, n = stepping.sampling(model, base.duration_s, 1.0 / base.dt_s)
+        every, n = runs.sampling(model, base.duration_s, 1.0 / base.dt_s)
         self.rig.reset_hanging()
         self._runs.start(key, n, every, _ground(base))
         self._bases[key] = base
@@ -167,7 +167,7 @@ class Ended:
         if self.done.error is not None:
             return self.done.error
         try:
-            run = stepping.recorded(self.rig, 1.0 / self.base.dt_s, 1, self.done.samples,
+            run = runs.recorded(self.rig, 1.0 / self.base.dt_s, 1, self.done.samples,
                                     self.done.wall_s, ground_m_s2=_ground(self.base))
         except SimulationError as exc:
             return exc
@@ -202,7 +202,7 @@ def shakes(rig: Rig, bases: Sequence[BaseMotion],
     return out
 
 
-def cord_angle_deg(rig: Rig, run: stepping.Run) -> np.ndarray:
+def cord_angle_deg(rig: Rig, run: runs.Run) -> np.ndarray:
     """Angle of the cord from the vertical at each sample [deg].
 
     From the cord's end sites: the trolley slides vertically only, the weight
@@ -255,7 +255,7 @@ def episodes(contacts: list[tuple[float, float]]) -> list[tuple[float, float]]:
     return merged
 
 
-def _weight_keys(rig: Rig, run: stepping.Run) -> dict[str, Any]:
+def _weight_keys(rig: Rig, run: runs.Run) -> dict[str, Any]:
     """The weight's swing, rise and impacts.
 
     The swing is the cord's angle only while the cord is taut (a slack cord's
