@@ -8,7 +8,9 @@ the same compiled model:
 - python: the nonlinear variant, the cord law evaluated by
   :func:`crane_mj.rig.callback.act_bias` in Python at every step (MuJoCo takes
   the GIL for each call);
-- native: the same with the native callback (:mod:`crane_mj.rig.native`);
+- native: the same with the native callback (:mod:`crane_mj.rig.native`),
+  timed with MuJoCo's own clock as the others (the zero clock the native law
+  brings, :mod:`crane_mj.common.clock`, is measured by ``shake_speed.py``);
 - bare: no callback: the ``cord_law`` actuator's bias made MuJoCo's own
   ``mjBIAS_AFFINE``, the linear cord k (L0 - L) both ways, which MuJoCo
   evaluates in C: the engine's own cost for this model with a cord force (the
@@ -35,6 +37,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from crane_mj.common import clock
 from crane_mj.rig import callback, compiled, cordlaw
 from crane_mj.seismic import excitation, response, sources
 
@@ -110,6 +113,7 @@ def main() -> None:
     per_step, threads = {}, {}
     for kind in ("python", "native"):
         callback.install(native=kind == "native")
+        clock.remove()  # the callback's cost alone: MuJoCo's own clock in every timing
         per_step[kind] = time_steps(rig)
         threads[kind] = rollout_time(rig, 1), rollout_time(rig, 2)
     callback.install(native=False)
