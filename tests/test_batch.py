@@ -247,3 +247,26 @@ def test_python_and_native_callbacks_shake_alike(bases: list[excitation.BaseMoti
     native_rig = make_rig(native=None)
     _assert_same(python, response.shake(native_rig, bases[1]), native_rig)
     assert basegravity.installed() == "native"
+
+
+def test_released_arrays_serve_the_next_runs_bit_for_bit(
+        bases: list[excitation.BaseMotion], monkeypatch: pytest.MonkeyPatch) -> None:
+    """A shake whose result was released hands its arrays to the next (the longest first,
+    so each later one fits in them): the next writes into the same memory, and every
+    result is still the one-run path's."""
+    monkeypatch.setattr(threads, "_ROOMS", threads._Rooms())  # none from other tests
+    rig = make_rig(native=None)
+    alone = [response.shake(rig, b) for b in bases]
+    order = sorted(range(len(bases)), key=lambda i: -bases[i].duration_s)
+    shakes = response.Shakes(rig, 1)
+    memory = []
+    for i in order:
+        shakes.start(i, bases[i])
+        (ended,) = shakes.step() or [None]
+        while ended is None:
+            (ended,) = shakes.step() or [None]
+        _assert_same(alone[i], ended.result(), rig)
+        memory.append(ended.done.samples.qpos)
+        ended.release()
+        assert ended.done.samples is None
+    assert all(np.shares_memory(memory[0], later) for later in memory[1:])

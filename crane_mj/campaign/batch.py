@@ -104,8 +104,11 @@ class _Runs:
 
 
 def _row(spec: RunSpec, rig: Any, row: dict[str, Any], done: response.Ended) -> Outcome:
-    """The row of a shake that ended."""
-    return runner.finish(spec, rig, row, done.result())
+    """The row of a shake that ended; its arrays then go to the runs still to start."""
+    try:
+        return runner.finish(spec, rig, row, done.result())
+    finally:
+        done.release()
 
 
 def run_batch(specs: Sequence[RunSpec], nthread: int | None = None) -> list[Outcome]:

@@ -156,13 +156,26 @@ class Samples:
     sensors: np.ndarray
 
     @classmethod
-    def starting(cls, model: mujoco.MjModel, data: mujoco.MjData, samples: int) -> Samples:
-        """Room for ``samples`` samples, the first being ``data``'s current state."""
+    def starting(cls, model: mujoco.MjModel, data: mujoco.MjData, samples: int,
+                 room: Samples | None = None) -> Samples:
+        """Room for ``samples`` samples, the first being ``data``'s current state.
+
+        ``room``: arrays to take the first ``samples`` rows of (views), at least
+        that long; None: new ones.
+        """
         dofs = len(ACCELEROMETER_JOINTS)
-        out = cls(np.empty((samples, model.nq)), np.empty((samples, dofs)),
-                  np.empty((samples, dofs)), np.empty((samples, model.nsensordata)))
+        if room is None:
+            room = cls(np.empty((samples, model.nq)), np.empty((samples, dofs)),
+                       np.empty((samples, dofs)), np.empty((samples, model.nsensordata)))
+        out = cls(room.qpos[:samples], room.qvel[:samples], room.qvel_after[:samples],
+                  room.sensors[:samples])
         out.qpos[0], out.qvel[0] = data.qpos, data.qvel[_accelerometer_dofs(model)]
         return out
+
+    @property
+    def capacity(self) -> int:
+        """Samples its arrays hold."""
+        return self.qpos.shape[0]
 
     def keep(self, model: mujoco.MjModel, states: np.ndarray, sens: np.ndarray, first: int,
              every: int) -> None:

@@ -18,6 +18,7 @@ See ``docs/scale.md`` (Threads and batches).
 from __future__ import annotations
 
 import copy
+import threading
 import time
 from collections.abc import Hashable
 from dataclasses import dataclass
@@ -35,18 +36,78 @@ _SLOT_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 """What a slot of the batch holds: a run's whole state, its warmstart included."""
 
 
+class _Rooms:
+    """Sample arrays handed back by finished runs, for this process's next runs to write into.
+
+    Fresh arrays of a long run cost the kernel a page fault every 4 kB (about 3 %
+    of a campaign's CPU). One set of rooms serves every batch of the process
+    (a campaign's worker runs many batches), per shape of a sample (a rig's nq
+    and sensors); runs take the smallest room that fits, and at most as many
+    rooms wait as runs step at once (so a process holds no more than it did
+    while a run stepped and the last one's row was computed). Rooms are handed
+    back from the thread that computes the rows, so the lists are locked.
+    """
+
+    def __init__(self) -> None:
+        self._keep = 0
+        self._free: dict[tuple[int, ...], list[stepping.Samples]] = {}
+        self._lock = threading.Lock()
+
+    def expect(self, slots: int) -> None:
+        """Keep up to ``slots`` rooms of a shape (the most slots a batch here has)."""
+        with self._lock:
+            self._keep = max(self._keep, slots)
+
+    def take(self, samples: int, shape: tuple[int, ...]) -> stepping.Samples | None:
+        """The smallest room of at least ``samples`` samples of ``shape``, or None."""
+        with self._lock:
+            free = self._free.get(shape, [])
+            fits = [r for r in free if r.capacity >= samples]
+            if not fits:
+                return None
+            room = min(fits, key=lambda r: r.capacity)
+            free.remove(room)
+            return room
+
+    def give_back(self, room: stepping.Samples) -> None:
+        """Let the next runs write into ``room`` (the largest are kept)."""
+        with self._lock:
+            free = self._free.setdefault(_shape(room), [])
+            free.append(room)
+            free.sort(key=lambda r: -r.capacity)
+            del free[self._keep:]
+
+
+def _shape(samples: stepping.Samples) -> tuple[int, ...]:
+    """A sample's widths: qpos, the velocities, the sensors."""
+    return samples.qpos.shape[1], samples.qvel.shape[1], samples.sensors.shape[1]
+
+
+_ROOMS = _Rooms()
+"""The rooms of this process's runs on threads."""
+
+
 @dataclass
 class Finished:
     """A run that left its slot: its samples (as ``stepping.advance`` returns them) or its error.
 
     ``wall_s``: the wall time from its first step to its last [s], shared
-    with the runs stepped beside it.
+    with the runs stepped beside it. :meth:`release` hands its arrays to the
+    next runs: call it once nothing reads them any more (not its samples, nor a
+    ``Run`` made from them).
     """
 
     key: Hashable
     samples: stepping.Samples | None
     wall_s: float
     error: SimulationError | None = None
+    room: stepping.Samples | None = None
+
+    def release(self) -> None:
+        """Give the arrays back to the runs still to start (once; later calls do nothing)."""
+        if self.room is not None:
+            _ROOMS.give_back(self.room)
+        self.samples = self.room = None
 
 
 @dataclass
@@ -59,6 +120,7 @@ class _Lane:
     ground: np.ndarray | None
     eq_active: np.ndarray
     samples: stepping.Samples
+    room: stepping.Samples
     started: float
     done: int = 0
 
@@ -105,6 +167,7 @@ class ThreadedRuns:
         self._lanes: list[_Lane | None] = [None] * slots
         self._scratch = mujoco.MjData(model)
         self._buffers: dict = {}
+        _ROOMS.expect(slots)
 
     @property
     def free(self) -> int:
@@ -142,9 +205,11 @@ class ThreadedRuns:
         scratch.qacc_warmstart[:] = data.qacc_warmstart
         mujoco.mj_getState(model, scratch, self._batch.state[slot], _SLOT_STATE)
         self._models[slot].opt.gravity[:] = self._gravity
-        self._lanes[slot] = _Lane(key, every, nstep, ground_m_s2, data.eq_active.copy(),
-                                  stepping.Samples.starting(model, data, samples),
-                                  time.perf_counter())
+        room = _ROOMS.take(samples, (model.nq, len(stepping.ACCELEROMETER_JOINTS),
+                                     model.nsensordata))
+        kept = stepping.Samples.starting(model, data, samples, room)
+        self._lanes[slot] = _Lane(key, every, nstep, ground_m_s2, data.eq_active.copy(), kept,
+                                  kept if room is None else room, time.perf_counter())
 
     def _out(self, runs: int, count: int) -> dict:
         """The arrays a rollout of ``runs`` runs and ``count`` steps records into.
@@ -213,7 +278,10 @@ class ThreadedRuns:
                 if lane.done < lane.nstep:
                     continue
             wall = time.perf_counter() - lane.started
-            finished.append(Finished(lane.key, None, wall, error) if error else
-                            Finished(lane.key, lane.samples, wall))
+            if error:
+                _ROOMS.give_back(lane.room)
+                finished.append(Finished(lane.key, None, wall, error))
+            else:
+                finished.append(Finished(lane.key, lane.samples, wall, None, lane.room))
             self._lanes[slot] = None
         return finished

@@ -154,7 +154,9 @@ class Ended:
     """A shake that ended in :meth:`Shakes.step`: :meth:`result` computes its channels.
 
     That is Python work, which may run on another thread while the next
-    shakes step (it only reads the rig's model).
+    shakes step (it only reads the rig's model). A caller that keeps only
+    what it computes from the result (a campaign's row) then calls
+    :meth:`release`.
     """
 
     key: Hashable
@@ -168,10 +170,18 @@ class Ended:
             return self.done.error
         try:
             run = runs.recorded(self.rig, 1.0 / self.base.dt_s, 1, self.done.samples,
-                                    self.done.wall_s, ground_m_s2=_ground(self.base))
+                                self.done.wall_s, ground_m_s2=_ground(self.base))
         except SimulationError as exc:
             return exc
         return _result(self.base, run)
+
+    def release(self) -> None:
+        """Hand its arrays to the shakes still to start.
+
+        Only once nothing reads its result any more: its ``Run`` shares them
+        (:meth:`crane_mj.common.threads.Finished.release`).
+        """
+        self.done.release()
 
 
 def shakes(rig: Rig, bases: Sequence[BaseMotion],
