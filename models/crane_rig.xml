@@ -297,15 +297,13 @@
     <jointpos name="gauge2_right" joint="bend_9"/>
     <!-- the normal force of the weight's strikes [N], top or bottom -->
     <touch name="weight_impact" site="weight_impact_site"/>
-    <!-- signed gaps [m], negative: the depth of an interpenetration, from the
-         collision geoms (a distance sensor on a body reads all its geoms: the
-         trolley has only collision geoms) -->
-    <distance name="gap_weight_trolley" geom1="weight_collision" body2="trolley"
-              cutoff="0.1"/>
-    <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"
-              cutoff="0.1"/>
-    <!-- none between the weight and the bar: the weight hangs beside it, across the
-         rig's plane, and no joint moves it across (docs/model.md) -->
+    <!-- the signed gap [m] of the wheel and the bridge, negative: the depth of an
+         interpenetration, from the collision geoms. The weight's gaps to the
+         trolley and to the foundation are crane_mj's, from the joint positions
+         (every geom there is axis-aligned and only slides; as these sensors they
+         cost 4 % of a step); none between the weight and the bar: the weight
+         hangs beside it, across the rig's plane, and no joint moves it across
+         (docs/model.md) -->
     <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_5_collision"
               cutoff="0.1"/>
   </sensor>

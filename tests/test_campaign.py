@@ -531,15 +531,15 @@ def test_runaway_values_are_refused_before_anything_is_written(
 
 
 def test_memory_check_counts_the_workers(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A 60 s run is 300 001 steps of 592 bytes (36 recorded doubles and 22 channels a
-    sample, 16 doubles of base motion), 178 MB: one fits in half of 500 MiB, two do not."""
+    """A 60 s run is 300 001 steps of 576 bytes (34 recorded doubles and 22 channels a
+    sample, 16 doubles of base motion), 173 MB: one fits in half of 500 MiB, two do not."""
     monkeypatch.setattr(memory, "available_bytes", lambda: 500 * 2**20)
     campaign = _campaign([*STRIPES[:-1], "60"])
     per_step = preflight.run_bytes_per_step(make_rig().model)
-    assert per_step == 592
+    assert per_step == 576
     preflight.check_memory(campaign, per_step, 60.0, 1, "--duration 60 s")
     with pytest.raises(CraneError, match=r"^--duration 60 s, 2 runs at once: 3e\+05 steps need "
-                       r"about 355 MB of memory; 262 MB can be used here"):
+                       r"about 346 MB of memory; 262 MB can be used here"):
         preflight.check_memory(campaign, per_step, 60.0, 2, "--duration 60 s")
 
 

@@ -20,7 +20,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from crane_mj.rig import compiled, mjcf_text
+from crane_mj.common import gaps, stepping
+from crane_mj.rig import callback, compiled, generator, mjcf_text
 from crane_mj.rig import params as P
 
 SPEED_M_S = 1.0
@@ -115,12 +116,64 @@ def test_bilateral_variants_keep_the_strikes() -> None:
 def test_gaps_at_rest() -> None:
     """Held: the gaps are the geometry's, none negative but the wheel's few micrometres."""
     rig = compiled.make_rig()
-    gap = {n: float(rig.data.sensor(n).data[0]) for n in
-           ("gap_weight_trolley", "gap_weight_foundation", "gap_wheel_bridge")}
-    print(gap)
+    gap = {n: float(v[0]) for n, v in gaps.weight_gaps(rig.model, rig.data.qpos[None]).items()}
+    gap["gap_wheel_bridge"] = float(rig.data.sensor("gap_wheel_bridge").data[0])
     # the weight's top is 300 + 142.3 mm of cord below the hanger, and 0.2-0.3 m above
     # the foundation: farther than the sensors' range, so both read it
     assert gap["gap_weight_trolley"] == mjcf_text.DISTANCE_CUTOFF_M
     assert gap["gap_weight_foundation"] == mjcf_text.DISTANCE_CUTOFF_M
     assert -1e-5 < gap["gap_wheel_bridge"] < 0.0
     assert rig.data.sensor("weight_impact").data[0] == 0.0
+
+
+@pytest.mark.parametrize("variant,pga_g,component", [("nonlinear", 1.0, "vertical"),
+                                                     ("linear", 2.0, "both")])
+def test_the_weights_gaps_are_mujocos_distance_sensors(tmp_path, variant: str, pga_g: float,
+                                                       component: str) -> None:
+    """The closed forms against MuJoCo's own distance sensors, added back to the rig:
+    6 s of a 2 Hz sine that throws the weight into the hanger (and, on both axes at
+    2 g, swings it into the frame and onto the foundation), every sample within
+    0.1 um (measured: 3e-8 m at most, the tolerance of MuJoCo's convex distance;
+    1e-16 m while they interpenetrate)."""
+    from crane_mj.seismic import excitation, synthetic
+
+    spec = mujoco.MjSpec.from_file(str(generator.SCENE_PATH))
+    geom = mujoco.mjtObj.mjOBJ_GEOM
+    spec.add_sensor(name="trolley_sensor", type=mujoco.mjtSensor.mjSENS_GEOMDIST, objtype=geom,
+                    objname="weight_collision", reftype=mujoco.mjtObj.mjOBJ_BODY,
+                    refname="trolley", cutoff=mjcf_text.DISTANCE_CUTOFF_M)
+    spec.add_sensor(name="foundation_sensor", type=mujoco.mjtSensor.mjSENS_GEOMDIST,
+                    objtype=geom, objname="weight_collision", reftype=geom,
+                    refname="foundation_collision", cutoff=mjcf_text.DISTANCE_CUTOFF_M)
+    path = tmp_path / "with_gap_sensors.xml"
+    with callback.suspended():  # to_xml compiles the model
+        path.write_text(spec.to_xml())
+    rig = compiled.make_rig(path, variant)
+    motion = synthetic.sine(2.0, 1.0, 6.0, 0.005, ramp_s=0.5)
+    base = excitation.base_motion(motion, component, 6.0, P.TIMESTEP_S, pga_g, 1.0)
+    ground = np.column_stack([base.horizontal_m_s2, np.zeros_like(base.vertical_m_s2),
+                              base.vertical_m_s2])
+    rig.reset_hanging()
+    samples = stepping.advance(rig.model, rig.data, ground.shape[0], 1, ground)
+    ours = gaps.weight_gaps(rig.model, samples.qpos)
+    for name, sensor in (("gap_weight_trolley", "trolley_sensor"),
+                         ("gap_weight_foundation", "foundation_sensor")):
+        theirs = samples.sensors[:, rig.model.sensor(sensor).adr[0]]
+        assert np.max(np.abs(ours[name] - theirs)) < 1e-7, name
+    assert np.min(ours["gap_weight_trolley"]) < 0.0  # it struck
+    if component == "both":
+        assert np.min(ours["gap_weight_foundation"]) < 0.0
+
+
+def test_the_weights_gaps_need_the_rigs_layout() -> None:
+    """A weight that could turn, or a box where the closed form needs a sphere, is refused."""
+    from crane_mj.common.errors import CraneError
+
+    rig = compiled.make_rig()
+    rig.model.geom("weight_collision").quat[:] = [0.7071067811865476, 0.7071067811865476, 0, 0]
+    with pytest.raises(CraneError, match="the weight's gaps need the geom 'weight_collision'"):
+        gaps.weight_gaps(rig.model, rig.data.qpos[None])
+    rig = compiled.make_rig()
+    rig.model.geom_type[rig.model.geom("wheel_collision").id] = mujoco.mjtGeom.mjGEOM_BOX
+    with pytest.raises(CraneError, match="'wheel_collision' to be an unturned sphere"):
+        gaps.weight_gaps(rig.model, rig.data.qpos[None])

@@ -80,8 +80,9 @@ def test_the_rig_file_has_what_the_weight_can_strike() -> None:
     assert all(rig.pair_dim[i] == 1 for i in range(rig.npair))  # frictionless
     sensors = {rig.sensor(i).name: int(rig.sensor_type[i]) for i in range(rig.nsensor)}
     assert sensors["weight_impact"] == mujoco.mjtSensor.mjSENS_TOUCH
-    for gap in ("gap_weight_trolley", "gap_weight_foundation", "gap_wheel_bridge"):
-        assert sensors[gap] == mujoco.mjtSensor.mjSENS_GEOMDIST, gap
+    assert sensors["gap_wheel_bridge"] == mujoco.mjtSensor.mjSENS_GEOMDIST
+    # the weight's gaps are crane_mj's own, from the positions (crane_mj.common.gaps)
+    assert "gap_weight_trolley" not in sensors and "gap_weight_foundation" not in sensors
     # the weight cannot reach the bar, so no gap is read between them: it hangs
     # beside it across the plane (15 mm clear) and only slides along x and z
     weight = rig.body("weight").id

@@ -12,8 +12,8 @@ from crane_mj.common import outputs, recording
 from crane_mj.common.errors import CraneError
 from crane_mj.paper import criteria
 from crane_mj.paper.table import DURATION_S
+from crane_mj.rig import mjcf_text, variants
 from crane_mj.rig import params as P
-from crane_mj.rig import variants
 
 DEFAULT_DROP_RRD = Path("recordings") / "drop.rrd"
 
@@ -92,12 +92,11 @@ def run(args: argparse.Namespace) -> None:
         if args.json:
             outputs.write_json(files.staged("--json"), summary)
         files.publish()
-    gap = the_rig.model.sensor("gap_weight_trolley").id
-    _print_drop(summary, rrd, float(the_rig.model.sensor_cutoff[gap]) * 1e3)
+    _print_drop(summary, rrd, mjcf_text.DISTANCE_CUTOFF_M * 1e3)
 
 
 def _print_drop(summary: dict, rrd: Path, range_mm: float) -> None:
-    """Print the summary; ``range_mm``: the gap sensors' range (a wider gap reads it)."""
+    """Print the summary; ``range_mm``: the gaps' range (a wider gap reads it)."""
     s = summary
     rtf = s["sim_time_s"] / s["wall_time_s"]
     peaks = s["peaks"]

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, fields, replace
 import mujoco
 import numpy as np
 
-from crane_mj.common import memory
+from crane_mj.common import gaps, memory
 from crane_mj.common.errors import CraneError, InterpenetrationError, SimulationDivergedError
 from crane_mj.common.stepping import ACCELEROMETER_JOINTS, Samples, advance, steps_per_sample
 from crane_mj.rig import cordlaw
@@ -53,9 +53,10 @@ class Run:
     unloaded configuration, up positive [m]; ``cord_tension``,
     ``contact_force`` [N] (compression positive; the bilateral contact pulls
     with a negative force); ``weight_impact``: the contact force on the weight
-    (hanger above, foundation below) [N]; ``gaps``: the distance sensors
-    ``gap_*`` (the gap between two bodies, negative when they interpenetrate)
-    [m]. ``qpos``: the state at each sample, for drawing.
+    (hanger above, foundation below) [N]; ``gaps``: the ``gap_*`` (the gap
+    between two bodies, negative when they interpenetrate, up to 100 mm; the
+    weight's from the positions, :mod:`crane_mj.common.gaps`, the wheel's a
+    distance sensor) [m]. ``qpos``: the state at each sample, for drawing.
     """
 
     variant: str
@@ -152,10 +153,11 @@ def recorded(rig: Rig, sample_rate_hz: float, every: int, samples: Samples, wall
     """
     n = samples.qpos.shape[0]
     t = np.arange(n) / sample_rate_hz
+    gaps_m = all_gaps(rig.model, samples)
     if guard:
-        check(rig, t, samples.sensors)
+        check(rig, t, samples.sensors, gaps_m)
     ground_z = np.zeros(n) if ground_m_s2 is None else ground_m_s2[::every, 2][:n]
-    return _channels(rig, t, samples, ground_z, wall_s, (n - 1) * every + 1)
+    return _channels(rig, t, samples, gaps_m, ground_z, wall_s, (n - 1) * every + 1)
 
 
 def bytes_per_sample(model: mujoco.MjModel) -> int:
@@ -164,13 +166,27 @@ def bytes_per_sample(model: mujoco.MjModel) -> int:
 
 
 def gap_sensors(model: mujoco.MjModel) -> list[str]:
-    """Names of the model's distance sensors ``gap_*``: the pairs of bodies that can meet."""
+    """Names of the model's distance sensors ``gap_*`` (the wheel's and the bridge's)."""
     names = (model.sensor(i).name for i in range(model.nsensor))
     return [n for n in names if n.startswith("gap_")]
 
 
-def _sensor_bodies(model: mujoco.MjModel, name: str) -> tuple[str, str]:
-    """The two bodies a distance sensor measures between."""
+def all_gaps(model: mujoco.MjModel, samples: Samples) -> dict[str, np.ndarray]:
+    """Every ``gap_*`` at each sample [m].
+
+    The distance sensors' (the wheel's and the bridge's), then the weight's
+    (:func:`crane_mj.common.gaps.weight_gaps`, from the positions).
+    """
+    out = {name: _sensor(model, samples.sensors, name)[:, 0].copy()
+           for name in gap_sensors(model)}
+    return out | gaps.weight_gaps(model, samples.qpos)
+
+
+def _gap_bodies(model: mujoco.MjModel, name: str) -> tuple[str, str]:
+    """The two bodies a gap is measured between."""
+    if name in gaps.WEIGHT_GAPS:
+        other = model.geom(gaps.WEIGHT_GAPS[name][0]).bodyid[0]
+        return "weight", model.body(int(other)).name
     s = model.sensor(name)
 
     def body(objtype: int, objid: int) -> str:
@@ -181,26 +197,27 @@ def _sensor_bodies(model: mujoco.MjModel, name: str) -> tuple[str, str]:
     return body(int(s.objtype[0]), int(s.objid[0])), body(int(s.reftype[0]), int(s.refid[0]))
 
 
-def check(rig: Rig, time_s: np.ndarray, sensors: np.ndarray) -> None:
+def check(rig: Rig, time_s: np.ndarray, sensors: np.ndarray,
+          gaps_m: dict[str, np.ndarray]) -> None:
     """The guard after a run: finite sensors, and no two bodies interpenetrating too deep.
 
     Raises SimulationDivergedError at the first non-finite sample, and
-    InterpenetrationError at the first sample where a ``gap_*`` sensor reads
-    below minus the rig's ``guard_penetration_m``, naming the time and the two bodies.
+    InterpenetrationError at the first sample where a gap (``gaps_m``, as
+    :func:`all_gaps` gives them [m]) is below minus the rig's
+    ``guard_penetration_m``, naming the time and the two bodies.
     """
     model = rig.model
     allowed = rig.params.guard_penetration_m
-    bad = np.flatnonzero(~np.isfinite(sensors).all(axis=1))
-    if bad.size:
+    if not np.isfinite(sensors).all():
+        bad = np.flatnonzero(~np.isfinite(sensors).all(axis=1))
         raise SimulationDivergedError(
             f"simulation diverged at t = {time_s[bad[0]]:.6f} s (non-finite sensor readings)"
         )
-    for name in gap_sensors(model):
-        gap = _sensor(model, sensors, name)[:, 0]
+    for name, gap in gaps_m.items():
         deep = np.flatnonzero(gap < -allowed)
         if deep.size:
             i = int(deep[0])
-            first, second = _sensor_bodies(model, name)
+            first, second = _gap_bodies(model, name)
             raise InterpenetrationError(
                 f"t = {time_s[i]:.4f} s: {first} and {second} interpenetrate by "
                 f"{-gap[i] * 1e3:.1f} mm (allowed: {allowed * 1e3:g} mm)"
@@ -218,8 +235,8 @@ def _acceleration(model: mujoco.MjModel, samples: Samples, joint: str) -> np.nda
     return (samples.qvel_after[:, k] - samples.qvel[:, k]) / model.opt.timestep
 
 
-def _channels(rig: Rig, t: np.ndarray, samples: Samples, ground_z: np.ndarray, wall: float,
-              steps: int) -> Run:
+def _channels(rig: Rig, t: np.ndarray, samples: Samples, gaps_m: dict[str, np.ndarray],
+              ground_z: np.ndarray, wall: float, steps: int) -> Run:
     model, sensors = rig.model, samples.sensors
     ref = rig.unloaded_sites_z()
     seg, height = rig.segment_length_m, rig.section_height_m
@@ -247,7 +264,7 @@ def _channels(rig: Rig, t: np.ndarray, samples: Samples, ground_z: np.ndarray, w
         cord_tension=cordlaw.tension_in_model(model, _sensor(model, sensors, "cord_length")[:, 0]),
         contact_force=contact,
         weight_impact=_sensor(model, sensors, "weight_impact")[:, 0].copy(),
-        gaps={name: _sensor(model, sensors, name)[:, 0].copy() for name in gap_sensors(model)},
+        gaps=gaps_m,
         qpos=samples.qpos,
         weight_x=_sensor(model, sensors, "weight_x_pos")[:, 0].copy(),
         wall_time_s=wall,

@@ -52,7 +52,10 @@ REQUIRED: tuple[tuple[str, str, int], ...] = (
     ("sensor", "cord_length", 1), ("sensor", "weight_impact", 1),
     ("sensor", "gauge1_left", 1), ("sensor", "gauge1_right", 1),
     ("sensor", "gauge2_left", 1), ("sensor", "gauge2_right", 1),
-    ("sensor", "gap_weight_trolley", 1),
+    ("sensor", "gap_wheel_bridge", 1),
+    ("geom", "weight_collision", 0), ("geom", "hanger_collision", 0),
+    ("geom", "trolley_frame_collision", 0), ("geom", "wheel_collision", 0),
+    ("geom", "foundation_collision", 0),
 )
 """What the code reads from a rig model by name: (element kind, name, size of its
 data: a sensor's dimension, a numeric's values; 0 when unsized). A model given

@@ -23,10 +23,10 @@ from crane_mj.rig.mjcf_bodies import (
 from crane_mj.rig.rigparams import RigParams
 
 DISTANCE_CUTOFF_M = 0.1
-"""The gap sensors' range [m]: a wider gap reads this. Within it a sensor costs a
-convex distance every step, beyond it a bounding-sphere test: the weight's two
-gap sensors at a 1 m range cost 16 % of a step (benchmarks/segment_convergence.py
-measures a step). The guard and the strikes need only the near range."""
+"""The gaps' range [m]: a wider gap reads this, in the wheel's distance sensor and
+in the weight's gaps that crane_mj computes the same way (crane_mj.common.gaps).
+The guard and the strikes need only the near range; the weight's gaps as MuJoCo
+sensors at a 1 m range cost 16 % of a step (benchmarks/segment_convergence.py)."""
 SUPPORT_SOLREF = (2.0e-4, 1.0)
 """Time constant [s] and damping ratio of the roller and hook equality constraints:
 stiff enough that the support settles by micrometres under the held load."""
@@ -261,15 +261,13 @@ def rig_xml(contact_solref: tuple[float, float], bilateral_solref: tuple[float, 
 {gauges}
     <!-- the normal force of the weight's strikes [N], top or bottom -->
     <touch name="weight_impact" site="weight_impact_site"/>
-    <!-- signed gaps [m], negative: the depth of an interpenetration, from the
-         collision geoms (a distance sensor on a body reads all its geoms: the
-         trolley has only collision geoms) -->
-    <distance name="gap_weight_trolley" geom1="weight_collision" body2="trolley"
-              cutoff="{num(DISTANCE_CUTOFF_M)}"/>
-    <distance name="gap_weight_foundation" geom1="weight_collision" geom2="foundation_collision"
-              cutoff="{num(DISTANCE_CUTOFF_M)}"/>
-    <!-- none between the weight and the bar: the weight hangs beside it, across the
-         rig's plane, and no joint moves it across (docs/model.md) -->
+    <!-- the signed gap [m] of the wheel and the bridge, negative: the depth of an
+         interpenetration, from the collision geoms. The weight's gaps to the
+         trolley and to the foundation are crane_mj's, from the joint positions
+         (every geom there is axis-aligned and only slides; as these sensors they
+         cost 4 % of a step); none between the weight and the bar: the weight
+         hangs beside it, across the rig's plane, and no joint moves it across
+         (docs/model.md) -->
     <distance name="gap_wheel_bridge" geom1="wheel_collision" geom2="seg_{mid}_collision"
               cutoff="{num(DISTANCE_CUTOFF_M)}"/>
   </sensor>
