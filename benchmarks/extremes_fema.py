@@ -45,8 +45,7 @@ def one(job: tuple[int, float, str, bool]) -> dict[str, Any]:
             rig.model.pair_margin[rig.model.pair(pair).id] = -1e10
             rig.model.pair_gap[rig.model.pair(pair).id] = 1e10
         rig.reset_hanging()
-        ground = np.column_stack([base.horizontal_m_s2, np.zeros_like(base.vertical_m_s2),
-                                  base.vertical_m_s2])
+        ground = base.acceleration_m_s2()
         run = runs.run(rig, base.duration_s, 1.0 / base.dt_s, ground, guard=False)
         row["struck"] = bool(np.min(run.gaps["gap_weight_trolley"]) <= 0.0)
         return row

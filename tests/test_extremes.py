@@ -56,9 +56,7 @@ def test_without_the_impact_contact_the_weight_passes_and_the_guard_says_so() ->
     with pytest.raises(InterpenetrationError, match=r"t = \d+\.\d+ s: weight and trolley"):
         response.shake(rig, base)
     rig.reset_hanging()
-    run = runs.run(rig, 6.0, 1.0 / H, np.column_stack(
-        [base.horizontal_m_s2, np.zeros_like(base.vertical_m_s2), base.vertical_m_s2]),
-        guard=False)
+    run = runs.run(rig, 6.0, 1.0 / H, base.acceleration_m_s2(), guard=False)
     assert np.min(run.gaps["gap_weight_trolley"]) < -0.02  # through the hanger and the frame
 
 

@@ -19,9 +19,10 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from rig_with import rig_with
 
 from crane_mj.common import gaps, stepping
-from crane_mj.rig import callback, compiled, generator, mjcf_text
+from crane_mj.rig import compiled, mjcf_text
 from crane_mj.rig import params as P
 
 SPEED_M_S = 1.0
@@ -137,22 +138,18 @@ def test_the_weights_gaps_are_mujocos_distance_sensors(tmp_path, variant: str, p
     1e-16 m while they interpenetrate)."""
     from crane_mj.seismic import excitation, synthetic
 
-    spec = mujoco.MjSpec.from_file(str(generator.SCENE_PATH))
-    geom = mujoco.mjtObj.mjOBJ_GEOM
-    spec.add_sensor(name="trolley_sensor", type=mujoco.mjtSensor.mjSENS_GEOMDIST, objtype=geom,
-                    objname="weight_collision", reftype=mujoco.mjtObj.mjOBJ_BODY,
-                    refname="trolley", cutoff=mjcf_text.DISTANCE_CUTOFF_M)
-    spec.add_sensor(name="foundation_sensor", type=mujoco.mjtSensor.mjSENS_GEOMDIST,
-                    objtype=geom, objname="weight_collision", reftype=geom,
-                    refname="foundation_collision", cutoff=mjcf_text.DISTANCE_CUTOFF_M)
-    path = tmp_path / "with_gap_sensors.xml"
-    with callback.suspended():  # to_xml compiles the model
-        path.write_text(spec.to_xml())
-    rig = compiled.make_rig(path, variant)
+    def distance_sensors(spec: mujoco.MjSpec) -> None:
+        geom = mujoco.mjtObj.mjOBJ_GEOM
+        for name, reftype, refname in (("trolley_sensor", mujoco.mjtObj.mjOBJ_BODY, "trolley"),
+                                       ("foundation_sensor", geom, "foundation_collision")):
+            spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_GEOMDIST, objtype=geom,
+                            objname="weight_collision", reftype=reftype, refname=refname,
+                            cutoff=mjcf_text.DISTANCE_CUTOFF_M)
+
+    rig = rig_with(tmp_path, variant, distance_sensors)
     motion = synthetic.sine(2.0, 1.0, 6.0, 0.005, ramp_s=0.5)
     base = excitation.base_motion(motion, component, 6.0, P.TIMESTEP_S, pga_g, 1.0)
-    ground = np.column_stack([base.horizontal_m_s2, np.zeros_like(base.vertical_m_s2),
-                              base.vertical_m_s2])
+    ground = base.acceleration_m_s2()
     rig.reset_hanging()
     samples = stepping.advance(rig.model, rig.data, ground.shape[0], 1, ground)
     ours = gaps.weight_gaps(rig.model, samples.qpos)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import scipy.signal
 from rerun.chunk import RrdReader
+from rig_with import rig_with
 
 from crane_mj import cli
 from crane_mj.common import basegravity, runs, stepping
@@ -182,21 +183,17 @@ def test_rig_accelerations_are_mujocos_accelerometers(tmp_path: Path, variant: s
     to the rig at the two bodies: a drop (the trolley flies and lands), then a shake of
     both components at 0.5 g, within 1e-12 of each channel's peak (measured: 3e-14,
     the rounding of the velocity change over a step)."""
-    from crane_mj.rig import callback, generator
+    def accelerometers(spec: mujoco.MjSpec) -> None:
+        for body in ("trolley", "weight"):
+            spec.body(body).add_site(name=f"{body}_acc_site")
+            spec.add_sensor(name=f"{body}_accelerometer", objname=f"{body}_acc_site",
+                            type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
+                            objtype=mujoco.mjtObj.mjOBJ_SITE)
 
-    spec = mujoco.MjSpec.from_file(str(generator.SCENE_PATH))
-    for body in ("trolley", "weight"):
-        spec.body(body).add_site(name=f"{body}_acc_site")
-        spec.add_sensor(name=f"{body}_accelerometer", type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
-                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{body}_acc_site")
-    path = tmp_path / "with_accelerometers.xml"
-    with callback.suspended():  # to_xml compiles the model
-        path.write_text(spec.to_xml())
-    rig = make_rig(path, variant)
+    rig = rig_with(tmp_path, variant, accelerometers)
     loaded = sources.load_motion(sources.Source(synthetic=3), H, 1.5)
     base = excitation.base_motion(loaded.motion, "both", 1.5, H, 0.5)
-    ground = np.column_stack([base.horizontal_m_s2, np.zeros(base.vertical_m_s2.size),
-                              base.vertical_m_s2])
+    ground = base.acceleration_m_s2()
     rig.release()
     for motion in (None, ground):
         n = 7500 if motion is None else ground.shape[0]
@@ -218,7 +215,7 @@ def _body_force_shake(rig, base: excitation.BaseMotion) -> dict[str, np.ndarray]
     model, data = rig.model, rig.data
     rig.reset_hanging()
     n = base.vertical_m_s2.size
-    ground = np.column_stack([base.horizontal_m_s2, np.zeros(n), base.vertical_m_s2])
+    ground = base.acceleration_m_s2()
     spec = mujoco.mjtState.mjSTATE_XFRC_APPLIED | mujoco.mjtState.mjSTATE_EQ_ACTIVE
     control = np.zeros((1, n, mujoco.mj_stateSize(model, spec)))
     control[0, :, :6 * model.nbody].reshape(n, model.nbody, 6)[:, :, :3] = (

@@ -163,19 +163,29 @@ class Samples:
         ``room``: arrays to take the first ``samples`` rows of (views), at least
         that long; None: new ones.
         """
-        dofs = len(ACCELEROMETER_JOINTS)
         if room is None:
-            room = cls(np.empty((samples, model.nq)), np.empty((samples, dofs)),
-                       np.empty((samples, dofs)), np.empty((samples, model.nsensordata)))
+            nq, dofs, nsensor = cls.widths(model)
+            room = cls(np.empty((samples, nq)), np.empty((samples, dofs)),
+                       np.empty((samples, dofs)), np.empty((samples, nsensor)))
         out = cls(room.qpos[:samples], room.qvel[:samples], room.qvel_after[:samples],
                   room.sensors[:samples])
         out.qpos[0], out.qvel[0] = data.qpos, data.qvel[_accelerometer_dofs(model)]
         return out
 
+    @staticmethod
+    def widths(model: mujoco.MjModel) -> tuple[int, int, int]:
+        """The widths of a sample of ``model``: qpos, the velocities kept, the sensors."""
+        return model.nq, len(ACCELEROMETER_JOINTS), model.nsensordata
+
     @property
     def capacity(self) -> int:
         """Samples its arrays hold."""
         return self.qpos.shape[0]
+
+    @property
+    def sample_widths(self) -> tuple[int, int, int]:
+        """The widths of its samples, as :meth:`widths` of its model."""
+        return self.qpos.shape[1], self.qvel.shape[1], self.sensors.shape[1]
 
     def keep(self, model: mujoco.MjModel, states: np.ndarray, sens: np.ndarray, first: int,
              every: int) -> None:

@@ -72,15 +72,10 @@ class _Rooms:
     def give_back(self, room: stepping.Samples) -> None:
         """Let the next runs write into ``room`` (the largest are kept)."""
         with self._lock:
-            free = self._free.setdefault(_shape(room), [])
+            free = self._free.setdefault(room.sample_widths, [])
             free.append(room)
             free.sort(key=lambda r: -r.capacity)
             del free[self._keep:]
-
-
-def _shape(samples: stepping.Samples) -> tuple[int, ...]:
-    """A sample's widths: qpos, the velocities, the sensors."""
-    return samples.qpos.shape[1], samples.qvel.shape[1], samples.sensors.shape[1]
 
 
 _ROOMS = _Rooms()
@@ -166,7 +161,7 @@ class ThreadedRuns:
         self._batch.set_models(self._models)
         self._lanes: list[_Lane | None] = [None] * slots
         self._scratch = mujoco.MjData(model)
-        self._buffers: dict = {}
+        self._out_arrays: dict = {}
         _ROOMS.expect(slots)
 
     @property
@@ -205,8 +200,7 @@ class ThreadedRuns:
         scratch.qacc_warmstart[:] = data.qacc_warmstart
         mujoco.mj_getState(model, scratch, self._batch.state[slot], _SLOT_STATE)
         self._models[slot].opt.gravity[:] = self._gravity
-        room = _ROOMS.take(samples, (model.nq, len(stepping.ACCELEROMETER_JOINTS),
-                                     model.nsensordata))
+        room = _ROOMS.take(samples, stepping.Samples.widths(model))
         kept = stepping.Samples.starting(model, data, samples, room)
         self._lanes[slot] = _Lane(key, every, nstep, ground_m_s2, data.eq_active.copy(), kept,
                                   kept if room is None else room, time.perf_counter())
@@ -217,13 +211,13 @@ class ThreadedRuns:
         Reused from call to call: fresh ones would cost the kernel a page fault
         every 4 kB.
         """
-        if self._buffers.get("shape") != (runs, count):
+        arrays = self._out_arrays
+        if not arrays or arrays["sensordata"].shape[:2] != (runs, count):
             model = self.rig.model
-            self._buffers = {
-                "shape": (runs, count),
+            arrays = self._out_arrays = {
                 stepping.STATE: np.empty((runs, count, mujoco.mj_stateSize(model, stepping.STATE))),
                 "sensordata": np.empty((runs, count, model.nsensordata))}
-        return {key: self._buffers[key] for key in (stepping.STATE, "sensordata")}
+        return dict(arrays)
 
     def _start_of(self, row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The (state, warmstart) of a slot's row, as ``stepping.check_chunk`` replays from."""

@@ -63,6 +63,14 @@ class BaseMotion:
         """Simulated time [s]."""
         return (self.vertical_m_s2.size - 1) * self.dt_s
 
+    def acceleration_m_s2(self) -> np.ndarray:
+        """The base's acceleration (x, y, z) at every step [m/s^2], n x 3.
+
+        What a run on this base is stepped with (``crane_mj.common.stepping.advance``).
+        """
+        ax, az = self.horizontal_m_s2, self.vertical_m_s2
+        return np.column_stack([ax, np.zeros_like(ax), az])
+
     def displacement_m(self) -> np.ndarray:
         """The base's displacement (x, y, z) at the grid times [m], n x 3, from rest.
 

@@ -72,12 +72,6 @@ class ShakeResult:
     base_displacement_m: np.ndarray
 
 
-def _ground(base: BaseMotion) -> np.ndarray:
-    """The base's acceleration (x, y, z) at every step [m/s^2], n x 3."""
-    ax, az = base.horizontal_m_s2, base.vertical_m_s2
-    return np.column_stack([ax, np.zeros_like(ax), az])
-
-
 def _result(base: BaseMotion, run: runs.Run) -> ShakeResult:
     return ShakeResult(run, base, base.horizontal_m_s2, base.vertical_m_s2, base.displacement_m())
 
@@ -93,7 +87,7 @@ def shake(rig: Rig, base: BaseMotion) -> ShakeResult:
     try:
         model.opt.timestep = base.dt_s
         rig.reset_hanging()
-        run = runs.run(rig, base.duration_s, 1.0 / base.dt_s, _ground(base))
+        run = runs.run(rig, base.duration_s, 1.0 / base.dt_s, base.acceleration_m_s2())
     finally:
         model.opt.timestep = nominal_timestep
     return _result(base, run)
@@ -140,7 +134,7 @@ class Shakes:
                              f"{model.opt.timestep} s")
         every, n = runs.sampling(model, base.duration_s, 1.0 / base.dt_s)
         self.rig.reset_hanging()
-        self._runs.start(key, n, every, _ground(base))
+        self._runs.start(key, n, every, base.acceleration_m_s2())
         self._bases[key] = base
 
     def step(self) -> list[Ended]:
@@ -170,7 +164,7 @@ class Ended:
             return self.done.error
         try:
             run = runs.recorded(self.rig, 1.0 / self.base.dt_s, 1, self.done.samples,
-                                self.done.wall_s, ground_m_s2=_ground(self.base))
+                                self.done.wall_s, ground_m_s2=self.base.acceleration_m_s2())
         except SimulationError as exc:
             return exc
         return _result(self.base, run)
